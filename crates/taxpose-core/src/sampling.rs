@@ -1,0 +1,279 @@
+//! Down-sampling: farthest point sampling and voxel grids. Both return indices so that the
+//! caller keeps rgb and labels aligned with the chosen positions.
+
+use std::collections::HashMap;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::error::{ensure_finite3, CoreError, Result};
+
+/// Below this many points a single thread beats rayon's per-pick fork/join overhead.
+const PARALLEL_FPS_MIN_POINTS: usize = 16_384;
+const LANES: usize = 8;
+
+/// Farthest point sampling: `n` distinct indices, the first drawn uniformly from `seed`, each
+/// next one the point farthest (squared Euclidean, f32) from all chosen so far. Ties go to the
+/// lowest index, so the result is deterministic for a seed whatever the thread count.
+///
+/// Errors when `n` exceeds the number of points (padding is the data pipeline's job) or a
+/// coordinate is not finite.
+pub fn farthest_point_sample(points: &[[f32; 3]], n: usize, seed: u64) -> Result<Vec<usize>> {
+    if n > points.len() {
+        return Err(CoreError::NotEnoughPoints {
+            requested: n,
+            available: points.len(),
+        });
+    }
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    ensure_finite3(points, "farthest_point_sample points")?;
+
+    // Structure-of-arrays so the distance update vectorizes.
+    let xs: Vec<f32> = points.iter().map(|p| p[0]).collect();
+    let ys: Vec<f32> = points.iter().map(|p| p[1]).collect();
+    let zs: Vec<f32> = points.iter().map(|p| p[2]).collect();
+    let mut dist = vec![f32::INFINITY; points.len()];
+
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut current = rng.random_range(0..points.len());
+    let mut chosen = Vec::with_capacity(n);
+    chosen.push(current);
+
+    let parallel = points.len() >= PARALLEL_FPS_MIN_POINTS && rayon::current_num_threads() > 1;
+    let chunk = points
+        .len()
+        .div_ceil(rayon::current_num_threads().max(1) * 2);
+    while chosen.len() < n {
+        let c = points[current];
+        let (best_d, best_i) = if parallel {
+            dist.par_chunks_mut(chunk)
+                .enumerate()
+                .map(|(ci, d)| {
+                    let off = ci * chunk;
+                    let end = off + d.len();
+                    let (m, i) =
+                        update_and_argmax(d, &xs[off..end], &ys[off..end], &zs[off..end], c);
+                    (m, i + off)
+                })
+                .reduce(
+                    || (f32::NEG_INFINITY, usize::MAX),
+                    |a, b| {
+                        if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
+                            b
+                        } else {
+                            a
+                        }
+                    },
+                )
+        } else {
+            update_and_argmax(&mut dist, &xs, &ys, &zs, c)
+        };
+        // All remaining points coincide with chosen ones: any unchosen index is as good as another,
+        // but FPS must still return distinct indices.
+        current = if best_d > 0.0 {
+            best_i
+        } else {
+            first_unchosen(&chosen, points.len())
+        };
+        chosen.push(current);
+    }
+    Ok(chosen)
+}
+
+fn first_unchosen(chosen: &[usize], n: usize) -> usize {
+    let mut taken = vec![false; n];
+    for &i in chosen {
+        taken[i] = true;
+    }
+    taken.iter().position(|t| !t).unwrap_or(0)
+}
+
+/// dist[j] = min(dist[j], |p_j - c|^2); returns (max dist, lowest index attaining it).
+fn update_and_argmax(
+    dist: &mut [f32],
+    xs: &[f32],
+    ys: &[f32],
+    zs: &[f32],
+    c: [f32; 3],
+) -> (f32, usize) {
+    let mut lane_max = [f32::NEG_INFINITY; LANES];
+    let mut d_chunks = dist.chunks_exact_mut(LANES);
+    let mut x_chunks = xs.chunks_exact(LANES);
+    let mut y_chunks = ys.chunks_exact(LANES);
+    let mut z_chunks = zs.chunks_exact(LANES);
+    for (((d, x), y), z) in (&mut d_chunks)
+        .zip(&mut x_chunks)
+        .zip(&mut y_chunks)
+        .zip(&mut z_chunks)
+    {
+        for l in 0..LANES {
+            let dx = x[l] - c[0];
+            let dy = y[l] - c[1];
+            let dz = z[l] - c[2];
+            let m = d[l].min(dx * dx + dy * dy + dz * dz);
+            d[l] = m;
+            lane_max[l] = if m > lane_max[l] { m } else { lane_max[l] };
+        }
+    }
+    let mut best = lane_max.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let tail = d_chunks.into_remainder();
+    let base = xs.len() - tail.len();
+    for (l, d) in tail.iter_mut().enumerate() {
+        let j = base + l;
+        let dx = xs[j] - c[0];
+        let dy = ys[j] - c[1];
+        let dz = zs[j] - c[2];
+        *d = d.min(dx * dx + dy * dy + dz * dz);
+        best = best.max(*d);
+    }
+    // A second, branch-light scan for the index keeps the hot loop above vectorizable.
+    let idx = dist.iter().position(|&d| d == best).unwrap_or(0);
+    (best, idx)
+}
+
+/// Voxel-grid down-sampling: one index per occupied voxel of edge `voxel_size`, the point
+/// nearest to the mean of that voxel's points. Voxels are returned in the order their first
+/// point appears, so the output is deterministic.
+pub fn voxel_downsample(points: &[[f32; 3]], voxel_size: f32) -> Result<Vec<usize>> {
+    if !(voxel_size.is_finite() && voxel_size > 0.0) {
+        return Err(CoreError::InvalidParameter {
+            name: "voxel_size",
+            reason: format!("must be a positive finite number, got {voxel_size}"),
+        });
+    }
+    ensure_finite3(points, "voxel_downsample points")?;
+    let inv = 1.0 / voxel_size as f64;
+    let key = |p: &[f32; 3]| {
+        (
+            (p[0] as f64 * inv).floor() as i64,
+            (p[1] as f64 * inv).floor() as i64,
+            (p[2] as f64 * inv).floor() as i64,
+        )
+    };
+    let mut voxel_of: HashMap<(i64, i64, i64), usize> = HashMap::with_capacity(points.len() / 4);
+    let mut sums: Vec<([f64; 3], u32)> = Vec::new();
+    let mut assignment = Vec::with_capacity(points.len());
+    for p in points {
+        let next = sums.len();
+        let v = *voxel_of.entry(key(p)).or_insert(next);
+        if v == next {
+            sums.push(([0.0; 3], 0));
+        }
+        let s = &mut sums[v];
+        for (acc, &c) in s.0.iter_mut().zip(p) {
+            *acc += c as f64;
+        }
+        s.1 += 1;
+        assignment.push(v);
+    }
+    let means: Vec<[f64; 3]> = sums
+        .iter()
+        .map(|(s, c)| {
+            let c = *c as f64;
+            [s[0] / c, s[1] / c, s[2] / c]
+        })
+        .collect();
+    let mut best: Vec<(f64, usize)> = vec![(f64::INFINITY, usize::MAX); sums.len()];
+    for (i, (p, &v)) in points.iter().zip(&assignment).enumerate() {
+        let m = means[v];
+        let d = (0..3).map(|k| (p[k] as f64 - m[k]).powi(2)).sum::<f64>();
+        if d < best[v].0 {
+            best[v] = (d, i);
+        }
+    }
+    Ok(best.into_iter().map(|(_, i)| i).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(n: usize) -> Vec<[f32; 3]> {
+        let mut v = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                v.push([
+                    i as f32 * 0.01,
+                    j as f32 * 0.01,
+                    ((i * 7 + j * 3) % 5) as f32 * 0.001,
+                ]);
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn fps_is_distinct_deterministic_and_seeded() {
+        let pts = grid(40);
+        let a = farthest_point_sample(&pts, 64, 3).unwrap();
+        let b = farthest_point_sample(&pts, 64, 3).unwrap();
+        let c = farthest_point_sample(&pts, 64, 4).unwrap();
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+        let mut s = a.clone();
+        s.sort_unstable();
+        s.dedup();
+        assert_eq!(s.len(), 64);
+    }
+
+    #[test]
+    fn fps_parallel_matches_sequential_rule() {
+        // Large enough for the parallel path; compare with a plain reference implementation.
+        let pts: Vec<[f32; 3]> = (0..20_000)
+            .map(|i| {
+                let t = i as f32 * 0.37;
+                [t.sin(), (t * 1.3).cos(), (t * 0.11).sin() * 0.5]
+            })
+            .collect();
+        let got = farthest_point_sample(&pts, 50, 11).unwrap();
+        let mut dist = vec![f32::INFINITY; pts.len()];
+        let mut cur = got[0];
+        let mut want = vec![cur];
+        for _ in 1..50 {
+            for (j, p) in pts.iter().enumerate() {
+                let d = (p[0] - pts[cur][0]).powi(2)
+                    + (p[1] - pts[cur][1]).powi(2)
+                    + (p[2] - pts[cur][2]).powi(2);
+                dist[j] = dist[j].min(d);
+            }
+            let m = dist.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            cur = dist.iter().position(|&d| d == m).unwrap();
+            want.push(cur);
+        }
+        assert_eq!(got, want);
+    }
+
+    #[test]
+    fn fps_handles_duplicates_and_errors() {
+        let pts = vec![[1.0f32, 1.0, 1.0]; 5];
+        let idx = farthest_point_sample(&pts, 5, 0).unwrap();
+        let mut s = idx.clone();
+        s.sort_unstable();
+        assert_eq!(s, vec![0, 1, 2, 3, 4]);
+        assert!(matches!(
+            farthest_point_sample(&pts, 6, 0),
+            Err(CoreError::NotEnoughPoints { .. })
+        ));
+        assert!(farthest_point_sample(&[[f32::NAN, 0.0, 0.0]], 1, 0).is_err());
+        assert!(farthest_point_sample(&pts, 0, 0).unwrap().is_empty());
+    }
+
+    #[test]
+    fn voxel_keeps_one_point_per_voxel() {
+        let pts = vec![
+            [0.01f32, 0.01, 0.01],
+            [0.02, 0.02, 0.02],
+            [0.03, 0.03, 0.03],
+            [0.51, 0.0, 0.0],
+        ];
+        let idx = voxel_downsample(&pts, 0.1).unwrap();
+        // The middle point is nearest the mean of the first voxel.
+        assert_eq!(idx, vec![1, 3]);
+        assert!(voxel_downsample(&pts, 0.0).is_err());
+        assert!(voxel_downsample(&pts, f32::NAN).is_err());
+        assert!(voxel_downsample(&[], 0.1).unwrap().is_empty());
+    }
+}
