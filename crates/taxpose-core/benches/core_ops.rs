@@ -1,1 +1,134 @@
-fn main() {}
+//! Criterion benchmarks of the hot geometry paths, sized as the issue asks so the figures can be
+//! put next to numpy (benchmarks/numpy_core_ops.py) and Open3D (shared/anchors/open3d_fps.py).
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use nalgebra::{Isometry3, Point3, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::hint::black_box;
+use taxpose_core::{
+    farthest_point_sample, procrustes, procrustes_batch_flat, remove_outliers, voxel_downsample,
+};
+
+/// A tabletop-like cloud: a plane, three boxes' surfaces and a sphere, 1 mm noise (the same
+/// shape as the Open3D anchor's "surface" cloud).
+fn surface_cloud(n: usize, seed: u64) -> Vec<[f32; 3]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|i| {
+            let noise = |r: &mut ChaCha8Rng| r.random_range(-0.001f32..0.001);
+            match i % 5 {
+                0 | 1 => [
+                    rng.random_range(-0.3..0.3),
+                    rng.random_range(-0.4..0.4),
+                    noise(&mut rng),
+                ],
+                2 | 3 => {
+                    let c = [(i % 3) as f32 * 0.15 - 0.15, 0.1, 0.025];
+                    let face = rng.random_range(0..6);
+                    let (u, v) = (
+                        rng.random_range(-0.025..0.025),
+                        rng.random_range(-0.025..0.025),
+                    );
+                    let s = if face % 2 == 0 { 0.025 } else { -0.025 };
+                    match face / 2 {
+                        0 => [c[0] + s, c[1] + u, c[2] + v],
+                        1 => [c[0] + u, c[1] + s, c[2] + v],
+                        _ => [c[0] + u, c[1] + v, c[2] + s],
+                    }
+                }
+                _ => {
+                    let d = Vector3::new(
+                        rng.random_range(-1.0f32..1.0),
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                    )
+                    .normalize();
+                    [0.2 + 0.04 * d.x, -0.2 + 0.04 * d.y, 0.04 + 0.04 * d.z]
+                }
+            }
+        })
+        .collect()
+}
+
+fn procrustes_problems(batch: usize, n: usize) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<f32>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut src = Vec::with_capacity(batch * n);
+    let mut dst = Vec::with_capacity(batch * n);
+    let mut w = Vec::with_capacity(batch * n);
+    for _ in 0..batch {
+        let t = Isometry3::new(
+            Vector3::new(
+                rng.random_range(-0.5..0.5),
+                rng.random_range(-0.5..0.5),
+                rng.random_range(-0.5..0.5),
+            ),
+            Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            ),
+        );
+        for _ in 0..n {
+            let p = Point3::new(
+                rng.random_range(-0.1..0.1),
+                rng.random_range(-0.1..0.1),
+                rng.random_range(-0.1..0.1),
+            );
+            let q = t * p;
+            src.push([p.x as f32, p.y as f32, p.z as f32]);
+            dst.push([
+                q.x as f32 + rng.random_range(-1e-3..1e-3),
+                q.y as f32,
+                q.z as f32,
+            ]);
+            w.push(rng.random_range(0.0..1.0));
+        }
+    }
+    (src, dst, w)
+}
+
+fn bench_procrustes(c: &mut Criterion) {
+    let mut g = c.benchmark_group("procrustes");
+    let (src, dst, w) = procrustes_problems(1, 512);
+    g.bench_function("single_512", |b| {
+        b.iter(|| procrustes(black_box(&src), black_box(&dst), Some(&w)).unwrap())
+    });
+    let (src, dst, w) = procrustes_problems(10_000, 512);
+    g.throughput(Throughput::Elements(10_000));
+    g.sample_size(10);
+    g.bench_function("batch_10000x512", |b| {
+        b.iter(|| procrustes_batch_flat(black_box(&src), black_box(&dst), Some(&w), 512).unwrap())
+    });
+    g.finish();
+}
+
+fn bench_fps(c: &mut Criterion) {
+    let mut g = c.benchmark_group("fps");
+    g.sample_size(10);
+    for (n, k) in [(100_000usize, 512usize), (20_000, 1024)] {
+        let pts = surface_cloud(n, 1);
+        g.bench_with_input(
+            BenchmarkId::new("surface", format!("{n}->{k}")),
+            &pts,
+            |b, p| b.iter(|| farthest_point_sample(black_box(p), k, 0).unwrap()),
+        );
+    }
+    g.finish();
+}
+
+fn bench_filters(c: &mut Criterion) {
+    let mut g = c.benchmark_group("filters_100k");
+    g.sample_size(10);
+    let pts = surface_cloud(100_000, 2);
+    g.bench_function("voxel_5mm", |b| {
+        b.iter(|| voxel_downsample(black_box(&pts), 0.005).unwrap())
+    });
+    g.bench_function("outliers_r1cm_min1", |b| {
+        b.iter(|| remove_outliers(black_box(&pts), 0.01, 1).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_procrustes, bench_fps, bench_filters);
+criterion_main!(benches);

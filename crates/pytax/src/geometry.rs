@@ -1,0 +1,242 @@
+//! Bindings of taxpose-core's geometry: Procrustes, sampling, neighbourhoods, keyframes.
+
+use numpy::ndarray::{Array2, Array3};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2,
+    PyArrayLike3,
+};
+use pyo3::prelude::*;
+use taxpose_core::{self as core, KeyframeParams, KeyframeVariant};
+
+use crate::arrays::{indices, pose_to_array, rows3, vec1};
+use crate::errors::{core_err, guard, value_err};
+
+/// Rigid T (4x4) minimizing sum w_i |T src_i - dst_i|^2; always a proper rotation.
+///
+/// src, dst: (N, 3); weights: (N,) >= 0 or None (uniform). Raises ValueError on shape mismatch,
+/// fewer than 3 usable points, NaN/inf, negative or all-zero weights, or collinear points.
+#[pyfunction]
+#[pyo3(signature = (src, dst, weights=None))]
+pub fn procrustes<'py>(
+    py: Python<'py>,
+    src: PyArrayLike2<'py, f64, AllowTypeChange>,
+    dst: PyArrayLike2<'py, f64, AllowTypeChange>,
+    weights: Option<PyArrayLike1<'py, f64, AllowTypeChange>>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    guard(|| {
+        let (s, d) = (src.as_array(), dst.as_array());
+        let s = rows3(&s, "src")?;
+        let d = rows3(&d, "dst")?;
+        let w_view = weights.as_ref().map(|w| w.as_array());
+        let w = w_view.as_ref().map(vec1);
+        let pose = core::procrustes(&s, &d, w.as_deref()).map_err(core_err)?;
+        Ok(pose_to_array(py, &pose))
+    })
+}
+
+/// Batched procrustes over (B, N, 3) inputs and optional (B, N) weights -> (B, 4, 4).
+///
+/// Runs in parallel without the GIL. Raises ValueError naming the first problem that failed.
+#[pyfunction]
+#[pyo3(signature = (src, dst, weights=None))]
+pub fn procrustes_batch<'py>(
+    py: Python<'py>,
+    src: PyArrayLike3<'py, f64, AllowTypeChange>,
+    dst: PyArrayLike3<'py, f64, AllowTypeChange>,
+    weights: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
+) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    guard(|| {
+        let (s, d) = (src.as_array(), dst.as_array());
+        if s.shape() != d.shape() || s.shape()[2] != 3 {
+            return Err(value_err(format!(
+                "src and dst must both have shape (B, N, 3), got {:?} and {:?}",
+                s.shape(),
+                d.shape()
+            )));
+        }
+        let (b, n) = (s.shape()[0], s.shape()[1]);
+        let flat = |a: numpy::ndarray::ArrayView3<'_, f64>| -> Vec<[f64; 3]> {
+            a.as_standard_layout()
+                .as_slice()
+                .map(|x| x.as_chunks::<3>().0.to_vec())
+                .unwrap_or_default()
+        };
+        let (fs, fd) = (flat(s), flat(d));
+        let w: Option<Vec<f64>> = match &weights {
+            Some(w) => {
+                let w = w.as_array();
+                if w.shape() != [b, n] {
+                    return Err(value_err(format!(
+                        "weights must have shape ({b}, {n}), got {:?}",
+                        w.shape()
+                    )));
+                }
+                Some(w.iter().copied().collect())
+            }
+            None => None,
+        };
+        if b == 0 {
+            return Ok(Array3::<f64>::zeros((0, 4, 4)).into_pyarray(py));
+        }
+        let results = py
+            .detach(|| core::procrustes_batch_flat(&fs, &fd, w.as_deref(), n))
+            .map_err(core_err)?;
+        let mut out = Array3::<f64>::zeros((b, 4, 4));
+        for (i, r) in results.into_iter().enumerate() {
+            let m = r
+                .map_err(|e| value_err(format!("problem {i}: {e}")))?
+                .to_homogeneous();
+            for r in 0..4 {
+                for c in 0..4 {
+                    out[(i, r, c)] = m[(r, c)];
+                }
+            }
+        }
+        Ok(out.into_pyarray(py))
+    })
+}
+
+/// TAX-Pose's two-way weighted SVD (`dualflow2pose`) -> (4, 4).
+///
+/// action (Na, 3) with flow (Na, 3) and weights (Na,); anchor (Nb, 3) with flow (Nb, 3) and
+/// weights (Nb,). Each weight block is normalized to sum to one.
+#[pyfunction]
+pub fn two_way_procrustes<'py>(
+    py: Python<'py>,
+    action: PyArrayLike2<'py, f64, AllowTypeChange>,
+    action_flow: PyArrayLike2<'py, f64, AllowTypeChange>,
+    action_weights: PyArrayLike1<'py, f64, AllowTypeChange>,
+    anchor: PyArrayLike2<'py, f64, AllowTypeChange>,
+    anchor_flow: PyArrayLike2<'py, f64, AllowTypeChange>,
+    anchor_weights: PyArrayLike1<'py, f64, AllowTypeChange>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    guard(|| {
+        let (x, f, y, g) = (
+            action.as_array(),
+            action_flow.as_array(),
+            anchor.as_array(),
+            anchor_flow.as_array(),
+        );
+        let (wa, wb) = (action_weights.as_array(), anchor_weights.as_array());
+        let pose = core::two_way_procrustes(
+            &rows3(&x, "action")?,
+            &rows3(&f, "action_flow")?,
+            &vec1(&wa),
+            &rows3(&y, "anchor")?,
+            &rows3(&g, "anchor_flow")?,
+            &vec1(&wb),
+        )
+        .map_err(core_err)?;
+        Ok(pose_to_array(py, &pose))
+    })
+}
+
+/// Farthest point sampling: (n,) int64 indices, random start drawn from `seed`.
+///
+/// Raises ValueError when n > N (padding belongs to the data pipeline) or on NaN input.
+#[pyfunction]
+#[pyo3(signature = (points, n, seed=0))]
+pub fn farthest_point_sample<'py>(
+    py: Python<'py>,
+    points: PyArrayLike2<'py, f32, AllowTypeChange>,
+    n: usize,
+    seed: u64,
+) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    guard(|| {
+        let v = points.as_array();
+        let p = rows3(&v, "points")?;
+        let idx = py
+            .detach(|| core::farthest_point_sample(&p, n, seed))
+            .map_err(core_err)?;
+        Ok(indices(py, idx))
+    })
+}
+
+/// Voxel-grid down-sampling: int64 indices, one per occupied voxel (the point nearest the
+/// voxel's mean), in order of first appearance.
+#[pyfunction]
+pub fn voxel_downsample<'py>(
+    py: Python<'py>,
+    points: PyArrayLike2<'py, f32, AllowTypeChange>,
+    voxel_size: f32,
+) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    guard(|| {
+        let v = points.as_array();
+        let p = rows3(&v, "points")?;
+        let idx = py
+            .detach(|| core::voxel_downsample(&p, voxel_size))
+            .map_err(core_err)?;
+        Ok(indices(py, idx))
+    })
+}
+
+/// Radius outlier removal: int64 indices of the points with at least `min_neighbors` other
+/// points within `radius`.
+#[pyfunction]
+#[pyo3(signature = (points, radius, min_neighbors=1))]
+pub fn remove_outliers<'py>(
+    py: Python<'py>,
+    points: PyArrayLike2<'py, f32, AllowTypeChange>,
+    radius: f32,
+    min_neighbors: usize,
+) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    guard(|| {
+        let v = points.as_array();
+        let p = rows3(&v, "points")?;
+        let idx = py
+            .detach(|| core::remove_outliers(&p, radius, min_neighbors))
+            .map_err(core_err)?;
+        Ok(indices(py, idx))
+    })
+}
+
+/// k nearest neighbours of every point (itself first): (N, k) int64.
+#[pyfunction]
+pub fn knn<'py>(
+    py: Python<'py>,
+    points: PyArrayLike2<'py, f32, AllowTypeChange>,
+    k: usize,
+) -> PyResult<Bound<'py, PyArray2<i64>>> {
+    guard(|| {
+        let v = points.as_array();
+        let p = rows3(&v, "points")?;
+        let n = p.len();
+        let nn = py.detach(|| core::knn(&p, k)).map_err(core_err)?;
+        let arr = Array2::from_shape_vec((n, k), nn.into_iter().map(i64::from).collect())
+            .map_err(|e| value_err(e.to_string()))?;
+        Ok(arr.into_pyarray(py))
+    })
+}
+
+/// Keyframe indices of a demo: joint_velocities (T, dof), gripper_open (T,).
+///
+/// variant "rlbench": RLBench keypoint discovery with look-backs clamped at frame 0;
+/// "pregrasp": the TAX-Pose authors' variant (the frame before a gripper change).
+#[pyfunction]
+#[pyo3(signature = (joint_velocities, gripper_open, velocity_threshold=0.1, stopped_buffer=4, variant="rlbench"))]
+pub fn detect_keyframes<'py>(
+    joint_velocities: PyArrayLike2<'py, f64, AllowTypeChange>,
+    gripper_open: PyArrayLike1<'py, bool, AllowTypeChange>,
+    velocity_threshold: f64,
+    stopped_buffer: i64,
+    variant: &str,
+) -> PyResult<Vec<usize>> {
+    guard(|| {
+        let v = joint_velocities.as_array();
+        let g = gripper_open.as_array();
+        if v.nrows() != g.len() {
+            return Err(value_err(format!(
+                "joint_velocities has {} rows but gripper_open has {} entries",
+                v.nrows(),
+                g.len()
+            )));
+        }
+        let params = KeyframeParams {
+            velocity_threshold,
+            stopped_buffer,
+            variant: variant.parse::<KeyframeVariant>().map_err(core_err)?,
+        };
+        let flat: Vec<f64> = v.iter().copied().collect();
+        core::detect_keyframes(&flat, v.ncols().max(1), &vec1(&g), &params).map_err(core_err)
+    })
+}
