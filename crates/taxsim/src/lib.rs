@@ -1,1 +1,18 @@
+//! # taxsim
+//!
+//! A rapier3d Franka Panda task simulator that replaces CoppeliaSim/RLBench for TAX-Policy:
+//! a dynamic arm under joint-motor control, RLBench's attach-on-close grasp, ray-cast RGB,
+//! depth and segmentation cameras, and RLBench10-style tasks with seeded scenes, experts and
+//! success conditions.
 
+pub mod convert;
+pub mod error;
+pub mod labels;
+pub mod physics;
+pub mod robot;
+pub mod scene;
+pub mod world;
+
+pub use error::{SimError, SimResult};
+pub use physics::PhysicsSettings;
+pub use world::Sim;
