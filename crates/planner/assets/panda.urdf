@@ -16,7 +16,7 @@
     </inertial>
     <collision>
       <origin xyz="-0.05 0 0.075" rpy="0 1.5707963267948966 0"/>
-      <capsule radius="0.07" length="0.08"/>
+      <geometry><capsule radius="0.07" length="0.08"/></geometry>
     </collision>
   </link>
   <link name="panda_link1">
@@ -27,7 +27,7 @@
     </inertial>
     <collision>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <capsule radius="0.065" length="0.15"/>
+      <geometry><capsule radius="0.065" length="0.15"/></geometry>
     </collision>
   </link>
   <link name="panda_link2">
@@ -38,7 +38,7 @@
     </inertial>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <capsule radius="0.065" length="0.12"/>
+      <geometry><capsule radius="0.065" length="0.12"/></geometry>
     </collision>
   </link>
   <link name="panda_link3">
@@ -49,7 +49,7 @@
     </inertial>
     <collision>
       <origin xyz="0 0 -0.145" rpy="0 0 0"/>
-      <capsule radius="0.065" length="0.15"/>
+      <geometry><capsule radius="0.065" length="0.15"/></geometry>
     </collision>
   </link>
   <link name="panda_link4">
@@ -60,7 +60,7 @@
     </inertial>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <capsule radius="0.065" length="0.12"/>
+      <geometry><capsule radius="0.065" length="0.12"/></geometry>
     </collision>
   </link>
   <link name="panda_link5">
@@ -71,11 +71,11 @@
     </inertial>
     <collision>
       <origin xyz="0 0 -0.26" rpy="0 0 0"/>
-      <capsule radius="0.065" length="0.1"/>
+      <geometry><capsule radius="0.065" length="0.1"/></geometry>
     </collision>
     <collision>
       <origin xyz="0 0.08 -0.13" rpy="0 0 0"/>
-      <capsule radius="0.03" length="0.14"/>
+      <geometry><capsule radius="0.03" length="0.14"/></geometry>
     </collision>
   </link>
   <link name="panda_link6">
@@ -86,7 +86,7 @@
     </inertial>
     <collision>
       <origin xyz="0 0 -0.03" rpy="0 0 0"/>
-      <capsule radius="0.055" length="0.08"/>
+      <geometry><capsule radius="0.055" length="0.08"/></geometry>
     </collision>
   </link>
   <link name="panda_link7">
@@ -97,7 +97,7 @@
     </inertial>
     <collision>
       <origin xyz="0 0 0.01" rpy="0 0 0"/>
-      <capsule radius="0.045" length="0.14"/>
+      <geometry><capsule radius="0.045" length="0.14"/></geometry>
     </collision>
   </link>
   <link name="panda_link8"/>
@@ -109,7 +109,7 @@
     </inertial>
     <collision>
       <origin xyz="0 0 0.03" rpy="0 0 0"/>
-      <box size="0.07 0.215 0.07"/>
+      <geometry><box size="0.07 0.215 0.07"/></geometry>
     </collision>
   </link>
   <link name="panda_leftfinger">
@@ -120,7 +120,7 @@
     </inertial>
     <collision>
       <origin xyz="0 0.0105 0.03" rpy="0 0 0"/>
-      <box size="0.024 0.023 0.055"/>
+      <geometry><box size="0.024 0.023 0.055"/></geometry>
     </collision>
   </link>
   <link name="panda_rightfinger">
@@ -131,7 +131,7 @@
     </inertial>
     <collision>
       <origin xyz="0 -0.0105 0.03" rpy="0 0 0"/>
-      <box size="0.024 0.023 0.055"/>
+      <geometry><box size="0.024 0.023 0.055"/></geometry>
     </collision>
   </link>
   <link name="panda_hand_tcp"/>

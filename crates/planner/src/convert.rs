@@ -10,7 +10,8 @@ pub fn pose_to_parry(p: &Isometry3<f64>) -> Pose {
     let q = p.rotation.quaternion();
     Pose::from_parts(
         Vector::new(t.x as f32, t.y as f32, t.z as f32),
-        Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32).normalize(),
+        // f64 unit quaternions stay unit to f32 precision after the cast.
+        Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32),
     )
 }
 

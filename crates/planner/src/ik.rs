@@ -31,7 +31,7 @@ impl Default for IkOptions {
             position_tolerance: 1e-4,
             orientation_tolerance: 1e-3,
             max_iterations: 60,
-            max_restarts: 40,
+            max_restarts: 60,
             damping: 1e-2,
             max_step: 0.4,
         }
@@ -62,10 +62,14 @@ pub(crate) fn validate_pose(p: &Isometry3<f64>) -> Result<(), PlannerError> {
     let finite = p.translation.vector.iter().all(|x| x.is_finite())
         && q.coords.iter().all(|x| x.is_finite());
     if !finite {
-        return Err(PlannerError::InvalidInput("pose contains NaN or infinity".into()));
+        return Err(PlannerError::InvalidInput(
+            "pose contains NaN or infinity".into(),
+        ));
     }
     if (q.norm() - 1.0).abs() > 1e-6 {
-        return Err(PlannerError::InvalidInput("pose rotation is not a unit quaternion".into()));
+        return Err(PlannerError::InvalidInput(
+            "pose rotation is not a unit quaternion".into(),
+        ));
     }
     Ok(())
 }
@@ -74,7 +78,9 @@ pub(crate) fn validate_q(q: &JointVector) -> Result<(), PlannerError> {
     if q.iter().all(|x| x.is_finite()) {
         Ok(())
     } else {
-        Err(PlannerError::InvalidInput("joint vector contains NaN or infinity".into()))
+        Err(PlannerError::InvalidInput(
+            "joint vector contains NaN or infinity".into(),
+        ))
     }
 }
 
@@ -84,8 +90,13 @@ impl Panda {
     pub fn reach_bound(&self) -> f64 {
         let m = self.model();
         let mut sum = 0.0;
-        for name in ["panda_joint3", "panda_joint4", "panda_joint5", "panda_joint6", "panda_joint7"]
-        {
+        for name in [
+            "panda_joint3",
+            "panda_joint4",
+            "panda_joint5",
+            "panda_joint6",
+            "panda_joint7",
+        ] {
             if let Some(j) = m.joint(name) {
                 sum += j.origin.translation.vector.norm();
             }
@@ -123,6 +134,20 @@ impl Panda {
             let a = jac * jac.transpose() + Matrix6::identity() * (lambda * lambda);
             let y = a.cholesky()?.solve(&e);
             let mut dq = jac.transpose() * y;
+            // Joints resting on a limit and pushed further would be clamped back, and
+            // the step would be wasted on them: solve again without those columns.
+            let (lo, hi) = (self.lower_limits(), self.upper_limits());
+            let blocked: [bool; DOF] = std::array::from_fn(|i| {
+                (q[i] <= lo[i] && dq[i] < 0.0) || (q[i] >= hi[i] && dq[i] > 0.0)
+            });
+            if blocked.iter().any(|&b| b) {
+                let mut jr = jac;
+                for i in (0..DOF).filter(|&i| blocked[i]) {
+                    jr.column_mut(i).fill(0.0);
+                }
+                let a = jr * jr.transpose() + Matrix6::identity() * (lambda * lambda);
+                dq = jr.transpose() * a.cholesky()?.solve(&e);
+            }
             let m = dq.amax();
             if m > opts.max_step {
                 dq *= opts.max_step / m;
@@ -210,7 +235,7 @@ impl Panda {
         self.check_ik_input(target, seed_q)?;
         let start = seed_q.copied().unwrap_or_else(|| self.home());
         let mut sols: Vec<JointVector> = Vec::new();
-        let mut push = |q: JointVector, sols: &mut Vec<JointVector>| {
+        let push = |q: JointVector, sols: &mut Vec<JointVector>| {
             let distinct = sols
                 .iter()
                 .all(|s| (0..DOF).any(|i| (s[i] - q[i]).abs() > 0.1));
@@ -251,7 +276,9 @@ mod tests {
         let mut seed = p.home();
         seed[0] += 0.2;
         seed[3] -= 0.2;
-        let q = p.ik(&target, Some(&seed), 1, &IkOptions::default()).expect("ik");
+        let q = p
+            .ik(&target, Some(&seed), 1, &IkOptions::default())
+            .expect("ik");
         let t = p.fk_tcp(&q);
         assert!((t.translation.vector - target.translation.vector).norm() < 1e-4);
         assert!(t.rotation.angle_to(&target.rotation) < 1e-3);

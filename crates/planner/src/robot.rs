@@ -1,7 +1,10 @@
 //! The Panda kinematic chain: forward kinematics of every frame, TCP pose and the
 //! geometric Jacobian. Built from a [`RobotModel`] so a different Panda URDF works too.
 
-use nalgebra::{Isometry3, Matrix6x7, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Quaternion, SMatrix, Translation3, Unit, UnitQuaternion, Vector3};
+
+/// 6×7 geometric Jacobian.
+pub type Matrix6x7<T> = SMatrix<T, 6, 7>;
 
 use crate::error::PlannerError;
 use crate::urdf::{JointKind, JointModel, RobotModel};
@@ -65,7 +68,16 @@ pub const FRAME_NAMES: [&str; NUM_FRAMES] = [
 ];
 
 /// RLBench's stored home configuration `[0°, 10°, 0°, -50°, 0°, 70°, 45°]`.
-pub const HOME: JointVector = [0.0, 0.17453, 0.0, -0.87266, 0.0, 1.22173, 0.78540];
+/// (RLBench stores 0.78540 for the last joint; pi/4 differs by 2e-6 rad.)
+pub const HOME: JointVector = [
+    0.0,
+    0.17453,
+    0.0,
+    -0.87266,
+    0.0,
+    1.22173,
+    std::f64::consts::FRAC_PI_4,
+];
 
 /// Franka datasheet joint acceleration limits (rad/s²); URDFs do not carry them.
 pub const ACCELERATION_LIMITS: JointVector = [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0];
@@ -77,6 +89,7 @@ pub struct Panda {
     base: Isometry3<f64>,
     arm_origin: [Isometry3<f64>; DOF],
     arm_axis: [Unit<Vector3<f64>>; DOF],
+    axis_is_z: [bool; DOF],
     lower: JointVector,
     upper: JointVector,
     velocity: JointVector,
@@ -103,7 +116,10 @@ fn joint_to_child<'a>(
 fn fixed(model: &RobotModel, parent: &str, child: &str) -> Result<Isometry3<f64>, PlannerError> {
     let j = joint_to_child(model, parent, child)?;
     if j.kind != JointKind::Fixed {
-        return Err(PlannerError::InvalidModel(format!("{} must be fixed", j.name)));
+        return Err(PlannerError::InvalidModel(format!(
+            "{} must be fixed",
+            j.name
+        )));
     }
     Ok(j.origin)
 }
@@ -132,11 +148,14 @@ impl Panda {
         for i in 0..DOF {
             let j = joint_to_child(&model, FRAME_NAMES[i], FRAME_NAMES[i + 1])?;
             if j.kind != JointKind::Revolute {
-                return Err(PlannerError::InvalidModel(format!("{} must be revolute", j.name)));
+                return Err(PlannerError::InvalidModel(format!(
+                    "{} must be revolute",
+                    j.name
+                )));
             }
-            let lim = j.limits.ok_or_else(|| {
-                PlannerError::InvalidModel(format!("{} has no limits", j.name))
-            })?;
+            let lim = j
+                .limits
+                .ok_or_else(|| PlannerError::InvalidModel(format!("{} has no limits", j.name)))?;
             if !lim.lower.is_finite() || !lim.upper.is_finite() || lim.velocity <= 0.0 {
                 return Err(PlannerError::InvalidModel(format!(
                     "{} needs finite limits and a positive velocity",
@@ -158,7 +177,10 @@ impl Panda {
         for (k, name) in ["panda_leftfinger", "panda_rightfinger"].iter().enumerate() {
             let j = joint_to_child(&model, "panda_hand", name)?;
             if j.kind != JointKind::Prismatic {
-                return Err(PlannerError::InvalidModel(format!("{} must be prismatic", j.name)));
+                return Err(PlannerError::InvalidModel(format!(
+                    "{} must be prismatic",
+                    j.name
+                )));
             }
             finger_origin[k] = j.origin;
             finger_axis[k] = j.axis;
@@ -170,6 +192,7 @@ impl Panda {
             base: model.base_pose,
             model,
             arm_origin,
+            axis_is_z: std::array::from_fn(|i| arm_axis[i].into_inner() == Vector3::z()),
             arm_axis,
             lower,
             upper,
@@ -236,9 +259,8 @@ impl Panda {
 
     /// True when every joint is finite and within its limits (with `tol` slack).
     pub fn within_limits(&self, q: &JointVector, tol: f64) -> bool {
-        (0..DOF).all(|i| {
-            q[i].is_finite() && q[i] >= self.lower[i] - tol && q[i] <= self.upper[i] + tol
-        })
+        (0..DOF)
+            .all(|i| q[i].is_finite() && q[i] >= self.lower[i] - tol && q[i] <= self.upper[i] + tol)
     }
 
     /// Clamps into the joint limits.
@@ -250,14 +272,33 @@ impl Panda {
 
     #[inline]
     fn joint_transform(&self, i: usize, qi: f64) -> Isometry3<f64> {
-        self.arm_origin[i]
-            * UnitQuaternion::from_axis_angle(&self.arm_axis[i], qi)
+        let o = &self.arm_origin[i];
+        if self.axis_is_z[i] {
+            // origin.rotation * (cos(q/2) + k sin(q/2)), expanded: FK is the inner loop
+            // of every collision check.
+            let (s, c) = (0.5 * qi).sin_cos();
+            let r = o.rotation.quaternion();
+            let (w, x, y, z) = (r.w, r.i, r.j, r.k);
+            let q = Quaternion::new(w * c - z * s, x * c + y * s, y * c - x * s, z * c + w * s);
+            Isometry3::from_parts(o.translation, UnitQuaternion::new_unchecked(q))
+        } else {
+            o * UnitQuaternion::from_axis_angle(&self.arm_axis[i], qi)
+        }
     }
 
     /// World poses of all 13 frames in [`PandaFrame`] order. `finger` is the opening of
     /// each finger (clamped to its range).
     pub fn fk_all(&self, q: &JointVector, finger: f64) -> [Isometry3<f64>; NUM_FRAMES] {
         let mut f = [self.base; NUM_FRAMES];
+        self.fk_all_into(q, finger, &mut f);
+        f
+    }
+
+    /// [`Panda::fk_all`] into a caller-provided array (avoids copying 13 poses out of
+    /// the collision checker's hot loop).
+    #[inline]
+    pub fn fk_all_into(&self, q: &JointVector, finger: f64, f: &mut [Isometry3<f64>; NUM_FRAMES]) {
+        f[0] = self.base;
         for i in 0..DOF {
             f[i + 1] = f[i] * self.joint_transform(i, q[i]);
         }
@@ -273,7 +314,6 @@ impl Panda {
             f[10 + k] = f[9] * self.finger_origin[k] * slide;
         }
         f[12] = f[9] * self.hand_to_tcp;
-        f
     }
 
     /// World pose of the tool centre point (`panda_hand_tcp`).
@@ -304,7 +344,12 @@ impl Panda {
             t *= self.arm_origin[i];
             axes[i] = t.rotation * self.arm_axis[i].into_inner();
             points[i] = t.translation.vector;
-            t *= UnitQuaternion::from_axis_angle(&self.arm_axis[i], q[i]);
+            t *= if self.axis_is_z[i] {
+                let (sn, c) = (0.5 * q[i]).sin_cos();
+                UnitQuaternion::new_unchecked(Quaternion::new(c, 0.0, 0.0, sn))
+            } else {
+                UnitQuaternion::from_axis_angle(&self.arm_axis[i], q[i])
+            };
         }
         let tcp = t * self.link7_to_link8 * self.link8_to_hand * self.hand_to_tcp;
         let p = tcp.translation.vector;

@@ -152,7 +152,9 @@ fn finite3(v: [f64; 3]) -> bool {
 
 fn convert_pose(p: &urdf_rs::Pose, what: &str) -> Result<Isometry3<f64>, PlannerError> {
     if !finite3(p.xyz.0) || !finite3(p.rpy.0) {
-        return Err(PlannerError::InvalidModel(format!("non-finite origin in {what}")));
+        return Err(PlannerError::InvalidModel(format!(
+            "non-finite origin in {what}"
+        )));
     }
     Ok(pose_from_xyz_rpy(p.xyz.0, p.rpy.0))
 }
@@ -162,7 +164,9 @@ fn convert_geometry(g: &urdf_rs::Geometry, link: &str) -> Result<Geometry, Plann
     let geom = match g {
         urdf_rs::Geometry::Box { size } => {
             if !size.0.iter().all(|&s| positive(s)) {
-                return Err(PlannerError::InvalidModel(format!("bad box size in {link}")));
+                return Err(PlannerError::InvalidModel(format!(
+                    "bad box size in {link}"
+                )));
             }
             Geometry::Box {
                 half_extents: Vector3::new(size.0[0], size.0[1], size.0[2]) * 0.5,
@@ -170,15 +174,23 @@ fn convert_geometry(g: &urdf_rs::Geometry, link: &str) -> Result<Geometry, Plann
         }
         urdf_rs::Geometry::Cylinder { radius, length } => {
             if !positive(*radius) || !positive(*length) {
-                return Err(PlannerError::InvalidModel(format!("bad cylinder in {link}")));
+                return Err(PlannerError::InvalidModel(format!(
+                    "bad cylinder in {link}"
+                )));
             }
-            Geometry::Cylinder { radius: *radius, length: *length }
+            Geometry::Cylinder {
+                radius: *radius,
+                length: *length,
+            }
         }
         urdf_rs::Geometry::Capsule { radius, length } => {
-            if !positive(*radius) || !(length.is_finite() && *length >= 0.0) {
+            if !(positive(*radius) && length.is_finite() && *length >= 0.0) {
                 return Err(PlannerError::InvalidModel(format!("bad capsule in {link}")));
             }
-            Geometry::Capsule { radius: *radius, length: *length }
+            Geometry::Capsule {
+                radius: *radius,
+                length: *length,
+            }
         }
         urdf_rs::Geometry::Sphere { radius } => {
             if !positive(*radius) {
@@ -232,9 +244,14 @@ impl RobotModel {
                 i.inertia.iyz,
                 i.inertia.izz,
             );
-            if !i.mass.value.is_finite() || i.mass.value < 0.0 || !inertia.iter().all(|x| x.is_finite())
+            if !i.mass.value.is_finite()
+                || i.mass.value < 0.0
+                || !inertia.iter().all(|x| x.is_finite())
             {
-                return Err(PlannerError::InvalidModel(format!("bad inertial in {}", l.name)));
+                return Err(PlannerError::InvalidModel(format!(
+                    "bad inertial in {}",
+                    l.name
+                )));
             }
             let mut collisions = Vec::with_capacity(l.collision.len());
             for c in &l.collision {
@@ -256,7 +273,9 @@ impl RobotModel {
         let mut joints = Vec::with_capacity(robot.joints.len());
         for j in &robot.joints {
             let kind = match j.joint_type {
-                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
+                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                    JointKind::Revolute
+                }
                 urdf_rs::JointType::Prismatic => JointKind::Prismatic,
                 urdf_rs::JointType::Fixed => JointKind::Fixed,
                 ref other => {
@@ -291,7 +310,10 @@ impl RobotModel {
             };
             if let Some(l) = &limits {
                 if l.lower.is_nan() || l.upper.is_nan() || l.lower > l.upper {
-                    return Err(PlannerError::InvalidModel(format!("bad limits on {}", j.name)));
+                    return Err(PlannerError::InvalidModel(format!(
+                        "bad limits on {}",
+                        j.name
+                    )));
                 }
             }
             joints.push(JointModel {
@@ -319,7 +341,12 @@ impl RobotModel {
                 }
             }
         }
-        Ok(Self { name: robot.name.clone(), links, joints, base_pose: Isometry3::identity() })
+        Ok(Self {
+            name: robot.name.clone(),
+            links,
+            joints,
+            base_pose: Isometry3::identity(),
+        })
     }
 
     /// Looks up a link by name.
@@ -348,7 +375,12 @@ mod tests {
         for i in 0..=8 {
             assert!(m.link(&format!("panda_link{i}")).is_some());
         }
-        for n in ["panda_hand", "panda_leftfinger", "panda_rightfinger", "panda_hand_tcp"] {
+        for n in [
+            "panda_hand",
+            "panda_leftfinger",
+            "panda_rightfinger",
+            "panda_hand_tcp",
+        ] {
             assert!(m.link(n).is_some(), "{n}");
         }
         for i in 1..=7 {
@@ -356,8 +388,14 @@ mod tests {
             assert_eq!(j.kind, JointKind::Revolute);
         }
         let f2 = m.joint("panda_finger_joint2").expect("finger");
-        assert_eq!(f2.mimic.as_ref().map(|x| x.joint.as_str()), Some("panda_finger_joint1"));
-        let l4 = m.joint("panda_joint4").and_then(|j| j.limits).expect("limits");
+        assert_eq!(
+            f2.mimic.as_ref().map(|x| x.joint.as_str()),
+            Some("panda_finger_joint1")
+        );
+        let l4 = m
+            .joint("panda_joint4")
+            .and_then(|j| j.limits)
+            .expect("limits");
         assert!((l4.upper + 0.0698).abs() < 1e-12);
     }
 
@@ -374,6 +412,9 @@ mod tests {
     fn bad_urdf_is_an_error() {
         assert!(RobotModel::from_urdf_str("<robot").is_err());
         let mesh = r#"<robot name="r"><link name="a"><collision><geometry><mesh filename="x.stl"/></geometry></collision></link></robot>"#;
-        assert!(matches!(RobotModel::from_urdf_str(mesh), Err(PlannerError::InvalidModel(_))));
+        assert!(matches!(
+            RobotModel::from_urdf_str(mesh),
+            Err(PlannerError::InvalidModel(_))
+        ));
     }
 }

@@ -5,14 +5,20 @@
 //! depth and segmentation cameras, and RLBench10-style tasks with seeded scenes, experts and
 //! success conditions.
 
+pub mod camera;
 pub mod convert;
+pub mod env;
 pub mod error;
 pub mod labels;
 pub mod physics;
 pub mod robot;
 pub mod scene;
+pub mod sensors;
+pub mod task;
+pub mod tasks;
 pub mod world;
 
+pub use env::{run_expert, Env, EnvConfig, StepInfo};
 pub use error::{SimError, SimResult};
 pub use physics::PhysicsSettings;
 pub use world::Sim;

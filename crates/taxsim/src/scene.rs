@@ -146,3 +146,26 @@ pub fn table() -> ObjectSpec {
     )
     .background()
 }
+
+/// A spring-loaded prismatic joint between two bodies (e.g. a push button's plate on its base).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpringJoint {
+    pub parent: String,
+    pub child: String,
+    /// The child's rest pose in the parent's frame; the joint slides along this frame's z.
+    pub rest_in_parent: Isometry3<f64>,
+    /// Travel limits along z (m).
+    pub limits: [f64; 2],
+    /// Spring stiffness (N/m) and damping (N s/m) towards the rest position.
+    pub stiffness: f64,
+    pub damping: f64,
+    /// Largest spring force (N).
+    pub max_force: f64,
+}
+
+/// Everything a task puts on the table for one episode.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SceneSpec {
+    pub objects: Vec<ObjectSpec>,
+    pub springs: Vec<SpringJoint>,
+}

@@ -5,6 +5,7 @@ use nalgebra::{Isometry3, Vector3};
 use planner::robot::{JointVector, Panda, DOF};
 use rapier3d::parry::query::intersection_test;
 use rapier3d::prelude::*;
+use taxpose_core::episode::{Geometry, SceneShape};
 use taxpose_core::{BodyPose, LabelKind};
 
 use crate::convert::{to_iso, to_pose};
@@ -12,7 +13,7 @@ use crate::error::{SimError, SimResult};
 use crate::labels::LabelMap;
 use crate::physics::PhysicsSettings;
 use crate::robot::{build_robot, RobotBodies};
-use crate::scene::{BodyKind, ObjectSpec, Part, Primitive, ROBOT_BASE};
+use crate::scene::{BodyKind, ObjectSpec, Part, Primitive, SceneSpec, SpringJoint, ROBOT_BASE};
 
 /// Finger joint travel (m per finger) of a fully open Panda gripper.
 pub const FINGER_OPEN: f64 = 0.04;
@@ -80,6 +81,38 @@ fn part_pose(p: &Part) -> Isometry3<f64> {
 }
 
 impl Sim {
+    /// A world with the Panda at `q0` (fingers open) and a task scene.
+    pub fn with_scene(
+        scene: &SceneSpec,
+        q0: &JointVector,
+        settings: PhysicsSettings,
+    ) -> SimResult<Self> {
+        let mut sim = Self::new(&scene.objects, q0, settings)?;
+        for s in &scene.springs {
+            sim.add_spring(s)?;
+        }
+        Ok(sim)
+    }
+
+    fn add_spring(&mut self, s: &SpringJoint) -> SimResult<()> {
+        let parent = self.object(&s.parent)?.body;
+        let child = self.object(&s.child)?.body;
+        // The free axis of a generic prismatic joint is its frame's x: turn x onto z.
+        let x_to_z = Isometry3::rotation(Vector3::y() * -std::f64::consts::FRAC_PI_2);
+        let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
+            .local_frame1(to_pose(&(s.rest_in_parent * x_to_z)))
+            .local_frame2(to_pose(&x_to_z))
+            .limits(JointAxis::LinX, [s.limits[0] as f32, s.limits[1] as f32])
+            .motor_model(JointAxis::LinX, MotorModel::ForceBased)
+            .motor_position(JointAxis::LinX, 0.0, s.stiffness as f32, s.damping as f32)
+            .motor_max_force(JointAxis::LinX, s.max_force as f32)
+            .contacts_enabled(false);
+        self.physics
+            .impulse_joints
+            .insert(parent, child, joint, true);
+        Ok(())
+    }
+
     /// A world with the Panda at `q0` (fingers open) and `objects` at their spec poses.
     pub fn new(
         objects: &[ObjectSpec],
@@ -436,6 +469,113 @@ impl Sim {
         let a = self.attached.take()?;
         self.physics.multibody_joints.remove(a.joint, true);
         Some(self.objects[a.object].spec.name.clone())
+    }
+
+    /// Shapes, poses and labels of everything the cameras can see, right now.
+    pub fn snapshot(&self) -> crate::camera::SceneSnapshot {
+        let items = self
+            .physics
+            .colliders
+            .iter()
+            .map(|(_, c)| crate::camera::RenderItem {
+                shape: c.shared_shape().clone(),
+                pose: *c.position(),
+                label: c.user_data as i32,
+            })
+            .collect();
+        crate::camera::SceneSnapshot {
+            items,
+            hand: self.hand_pose(),
+        }
+    }
+
+    /// World poses of the robot's bodies (link names), for visualization.
+    pub fn link_poses(&self) -> Vec<BodyPose> {
+        self.robot
+            .bodies
+            .iter()
+            .map(|(name, h)| BodyPose {
+                name: name.clone(),
+                pose: to_iso(self.physics.bodies[*h].position()),
+            })
+            .collect()
+    }
+
+    /// Primitive shapes of every collider, in the frame of the body that carries it, for
+    /// Foxglove's scene view.
+    pub fn scene_shapes(&self) -> Vec<SceneShape> {
+        let mut body_names: std::collections::HashMap<RigidBodyHandle, (String, bool)> = self
+            .robot
+            .bodies
+            .iter()
+            .map(|(n, h)| (*h, (n.clone(), true)))
+            .collect();
+        for o in &self.objects {
+            let fixed = !matches!(o.spec.kind, BodyKind::Dynamic { .. });
+            body_names.insert(o.body, (o.spec.name.clone(), fixed));
+        }
+        let mut out = Vec::new();
+        for (i, (_, c)) in self.physics.colliders.iter().enumerate() {
+            let Some(parent) = c.parent() else { continue };
+            let Some((body_name, fixed)) = body_names.get(&parent) else {
+                continue;
+            };
+            let local = to_iso(c.position_wrt_parent().unwrap_or(&Pose::IDENTITY));
+            let robot = self.robot.bodies.iter().any(|(_, h)| *h == parent);
+            let (frame, pose) = if *fixed && !robot {
+                ("world".to_owned(), to_iso(c.position()))
+            } else {
+                (body_name.clone(), local)
+            };
+            let z_from_y = Isometry3::rotation(Vector3::x() * -std::f64::consts::FRAC_PI_2);
+            let (geometry, pose) = if let Some(b) = c.shape().as_cuboid() {
+                let h = b.half_extents;
+                (
+                    Geometry::Box {
+                        size: [2.0 * h.x as f64, 2.0 * h.y as f64, 2.0 * h.z as f64],
+                    },
+                    pose,
+                )
+            } else if let Some(b) = c.shape().as_ball() {
+                (
+                    Geometry::Sphere {
+                        radius: b.radius as f64,
+                    },
+                    pose,
+                )
+            } else if let Some(cy) = c.shape().as_cylinder() {
+                (
+                    Geometry::Cylinder {
+                        radius: cy.radius as f64,
+                        length: 2.0 * cy.half_height as f64,
+                    },
+                    pose * z_from_y,
+                )
+            } else if let Some(cap) = c.shape().as_capsule() {
+                // Drawn as a cylinder over the capsule's full length.
+                let seg = cap.segment;
+                let len = (seg.b - seg.a).length() as f64 + 2.0 * cap.radius as f64;
+                (
+                    Geometry::Cylinder {
+                        radius: cap.radius as f64,
+                        length: len,
+                    },
+                    pose,
+                )
+            } else {
+                continue;
+            };
+            let label = c.user_data as i32;
+            let rgb = self.labels.color(label);
+            out.push(SceneShape {
+                name: format!("{}/{i}", body_name),
+                frame,
+                pose,
+                geometry,
+                color: [rgb[0], rgb[1], rgb[2], 1.0],
+            });
+        }
+        out
     }
 
     /// Label kind of every collider, for renderers and planners.

@@ -1,0 +1,130 @@
+//! State and edge validity for the planners. [`PaddedValidity`] combines an inflated
+//! robot (cheap, conservative) with the nominal robot (exact) so that paths stay valid
+//! when re-checked at a much finer resolution, while still allowing close approaches
+//! such as grasps near a table.
+
+use crate::collision::{lerp, segments, CollisionQuery};
+use crate::robot::JointVector;
+
+/// What the planners need from a collision checker.
+pub trait Validity: Sync {
+    /// True when `q` is collision-free.
+    fn config_free(&self, q: &JointVector) -> bool;
+    /// True when the straight joint-space segment is collision-free (endpoint `a` is
+    /// assumed free).
+    fn edge_free(&self, a: &JointVector, b: &JointVector, resolution: f64) -> bool;
+    /// Configuration checks performed so far.
+    fn checks(&self) -> u64;
+}
+
+impl Validity for CollisionQuery<'_> {
+    fn config_free(&self, q: &JointVector) -> bool {
+        !self.in_collision(q)
+    }
+
+    fn edge_free(&self, a: &JointVector, b: &JointVector, resolution: f64) -> bool {
+        CollisionQuery::edge_free(self, a, b, resolution)
+    }
+
+    fn checks(&self) -> u64 {
+        CollisionQuery::checks(self)
+    }
+}
+
+/// Samples farther than the padding from everything are trusted at the coarse
+/// resolution; samples inside the padding but nominally free trigger a local re-check
+/// at `resolution / REFINE` with the nominal robot.
+pub const REFINE: f64 = 20.0;
+
+/// Padded + nominal validity (see the module docs).
+pub struct PaddedValidity<'a> {
+    /// Query with the inflated robot.
+    pub padded: CollisionQuery<'a>,
+    /// Query with the nominal robot, same world and allowed contacts.
+    pub nominal: CollisionQuery<'a>,
+}
+
+#[derive(PartialEq, Eq, Clone, Copy)]
+enum State {
+    Free,
+    Near,
+    Hit,
+}
+
+impl PaddedValidity<'_> {
+    fn state(&self, q: &JointVector) -> State {
+        if !self.padded.in_collision(q) {
+            State::Free
+        } else if self.nominal.in_collision(q) {
+            State::Hit
+        } else {
+            State::Near
+        }
+    }
+
+    fn fine_free(
+        &self,
+        a: &JointVector,
+        b: &JointVector,
+        t0: f64,
+        t1: f64,
+        resolution: f64,
+    ) -> bool {
+        let qa = lerp(a, b, t0);
+        let qb = lerp(a, b, t1);
+        let m = segments(&qa, &qb, resolution / REFINE);
+        (0..=m).all(|k| {
+            !self
+                .nominal
+                .in_collision(&lerp(&qa, &qb, k as f64 / m as f64))
+        })
+    }
+}
+
+impl Validity for PaddedValidity<'_> {
+    fn config_free(&self, q: &JointVector) -> bool {
+        self.state(q) != State::Hit
+    }
+
+    fn edge_free(&self, a: &JointVector, b: &JointVector, resolution: f64) -> bool {
+        let n = segments(a, b, resolution);
+        let mut near: Vec<usize> = Vec::new();
+        match self.state(b) {
+            State::Hit => return false,
+            State::Near => near.push(n),
+            State::Free => {}
+        }
+        let mut stride = 1usize;
+        while stride * 2 < n {
+            stride *= 2;
+        }
+        loop {
+            let mut i = stride;
+            while i < n {
+                match self.state(&lerp(a, b, i as f64 / n as f64)) {
+                    State::Hit => return false,
+                    State::Near => near.push(i),
+                    State::Free => {}
+                }
+                i += 2 * stride;
+            }
+            if stride == 1 {
+                break;
+            }
+            stride /= 2;
+        }
+        if self.padded.in_collision(a) {
+            near.push(0);
+        }
+        let nf = n as f64;
+        near.into_iter().all(|i| {
+            let t0 = (i.saturating_sub(1)) as f64 / nf;
+            let t1 = ((i + 1).min(n)) as f64 / nf;
+            self.fine_free(a, b, t0, t1, resolution)
+        })
+    }
+
+    fn checks(&self) -> u64 {
+        self.padded.checks() + self.nominal.checks()
+    }
+}

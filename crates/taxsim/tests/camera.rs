@@ -1,0 +1,117 @@
+use nalgebra::{Isometry3, Vector3};
+use planner::robot::HOME;
+use rapier3d::prelude::SharedShape;
+use taxpose_core::LabelKind;
+use taxsim::camera::{
+    backproject, build_bvh, default_cameras, item, look_at, render, render_all, CameraSpec, Mount,
+    SceneSnapshot,
+};
+use taxsim::labels::LabelMap;
+use taxsim::scene::{cuboid, table, BodyKind, ObjectSpec, Part, TABLE_TOP_Z};
+use taxsim::{PhysicsSettings, Sim};
+
+#[test]
+fn depth_of_a_box_face_matches_the_analytic_plane() {
+    // A camera 1 m above a 0.4 m box top looking straight down: every pixel on the top face is
+    // at depth 1 - 0.2 = 0.8 m; off the box nothing is hit.
+    let mut labels = LabelMap::default();
+    let id = labels.add("box", LabelKind::Object, false, [1.0, 0.0, 0.0]);
+    let snapshot = SceneSnapshot {
+        items: vec![item(
+            SharedShape::cuboid(0.2, 0.2, 0.2),
+            &Isometry3::identity(),
+            id,
+        )],
+        hand: Isometry3::identity(),
+    };
+    let cam = CameraSpec {
+        name: "down".into(),
+        width: 64,
+        height: 48,
+        fov_y: 60f64.to_radians(),
+        mount: Mount::World(look_at([0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])),
+        far: 5.0,
+    };
+    let img = render(&snapshot, &build_bvh(&snapshot), &cam, &labels);
+    let [fx, fy, cx, cy] = img.intrinsics;
+    let mut on_box = 0;
+    for v in 0..48usize {
+        for u in 0..64usize {
+            let i = v * 64 + u;
+            // Pixel ray hits the plane z = 0.2 at lateral offsets d * (u - cx) / fx.
+            let (x, y) = (
+                0.8 * (u as f64 + 0.5 - cx) / fx,
+                0.8 * (v as f64 + 0.5 - cy) / fy,
+            );
+            let inside = x.abs() < 0.199 && y.abs() < 0.199;
+            let outside = x.abs() > 0.201 || y.abs() > 0.201;
+            if inside {
+                on_box += 1;
+                assert!(
+                    (img.depth[i] - 0.8).abs() < 1e-5,
+                    "pixel {u},{v}: {}",
+                    img.depth[i]
+                );
+                assert_eq!(img.labels[i], id);
+                assert!(img.rgb[i * 3] > 100 && img.rgb[i * 3 + 1] == 0);
+            } else if outside {
+                // The box's sides are not visible from straight above beyond its footprint.
+                assert_eq!(img.labels[i], -1, "pixel {u},{v}");
+                assert_eq!(img.depth[i], 0.0);
+            }
+        }
+    }
+    assert!(on_box > 300, "{on_box} pixels on the box");
+    // Back-projected points lie on the top face.
+    let cloud = backproject(&img);
+    assert_eq!(cloud.len(), img.labels.iter().filter(|&&l| l >= 0).count());
+    for p in &cloud.xyz {
+        assert!(
+            (p[2] - 0.2).abs() < 1e-4 && p[0].abs() < 0.2001 && p[1].abs() < 0.2001,
+            "{p:?}"
+        );
+    }
+}
+
+#[test]
+fn cloud_labels_match_the_objects_they_came_from() {
+    let cube = ObjectSpec::new(
+        "cube",
+        BodyKind::Dynamic { mass: 0.1 },
+        vec![Part::at_origin(cuboid(0.05, 0.05, 0.05))],
+        Isometry3::translation(0.3, 0.1, TABLE_TOP_Z + 0.025),
+        [0.0, 0.0, 1.0],
+    );
+    let sim = Sim::new(&[table(), cube], &HOME, PhysicsSettings::default()).unwrap();
+    let images = render_all(&sim.snapshot(), &default_cameras(64), &sim.labels);
+    assert_eq!(images.len(), 5);
+    let cube_label = sim.labels.id("cube").unwrap();
+    let table_label = sim.labels.id("table").unwrap();
+    let mut seen_cube = 0;
+    for img in &images {
+        let cloud = backproject(img);
+        for (p, &l) in cloud.xyz.iter().zip(&cloud.labels) {
+            if l == cube_label {
+                seen_cube += 1;
+                let d = Vector3::new(
+                    p[0] as f64 - 0.3,
+                    p[1] as f64 - 0.1,
+                    p[2] as f64 - (TABLE_TOP_Z + 0.025),
+                );
+                assert!(d.amax() < 0.0251, "cube point {p:?} off the cube");
+            } else if l == table_label {
+                assert!(
+                    (p[2] as f64 - TABLE_TOP_Z).abs() < 1e-3 || p[2] < TABLE_TOP_Z as f32,
+                    "table point {p:?}"
+                );
+            }
+        }
+    }
+    assert!(
+        seen_cube > 20,
+        "the cube is visible from the static cameras"
+    );
+    // The wrist camera sees the gripper's fingers or the table below.
+    let wrist = images.iter().find(|i| i.camera == "wrist").unwrap();
+    assert!(wrist.labels.iter().any(|&l| l >= 0));
+}
