@@ -114,6 +114,8 @@ pub struct Env {
     events: Vec<Event>,
     /// Physics steps since the last recorded frame.
     since_frame: usize,
+    /// Planning calls since reset; seeds each call so replays plan identically.
+    plan_calls: u64,
 }
 
 fn planner_shape(parts: &[Part]) -> Shape {
@@ -183,6 +185,7 @@ impl Env {
             success: false,
             events: Vec::new(),
             since_frame: 0,
+            plan_calls: 0,
         })
     }
 
@@ -242,6 +245,7 @@ impl Env {
                     self.success = false;
                     self.events.clear();
                     self.since_frame = 0;
+                    self.plan_calls = 0;
                     self.record_frame()?;
                     return Ok(());
                 }
@@ -341,7 +345,8 @@ impl Env {
     }
 
     /// [`Env::step`] with an explicit action-repeat budget (the expert uses none, as RLBench's
-    /// demos do).
+    /// demos do). Every planning attempt is logged as its own action, so that replaying the log
+    /// with no repeats reproduces the episode exactly.
     pub fn step_with_repeats(&mut self, action: &Waypoint, repeats: usize) -> SimResult<StepInfo> {
         if action
             .pose
@@ -356,12 +361,6 @@ impl Env {
             ));
         }
         let first_frame = self.frames.len().saturating_sub(1);
-        self.actions.push(Action {
-            frame: first_frame,
-            pose: action.pose,
-            gripper_open: action.gripper_open,
-            ignore_collisions: action.ignore_collisions,
-        });
         let mut info = StepInfo {
             success: false,
             failure: None,
@@ -373,50 +372,25 @@ impl Env {
             released: None,
             frames: first_frame..first_frame,
         };
-        let step_index = self.actions.len() as u64;
         for attempt in 0..=repeats {
-            let sim = self.sim()?;
-            let start = sim.joint_positions();
-            let world = self.collision_world(sim)?;
-            let opts = PlanOptions {
+            let last_chance = attempt == repeats;
+            let gripper_now = self.sim()?.gripper_open();
+            self.actions.push(Action {
+                frame: self.frames.len() - 1,
+                pose: action.pose,
+                // Only the final attempt changes the gripper; replay needs to know which one.
+                gripper_open: if last_chance {
+                    action.gripper_open
+                } else {
+                    gripper_now
+                },
                 ignore_collisions: action.ignore_collisions,
-                allowed: AllowedContacts::none().pair("table", "panda_link0"),
-                ignore_start_contacts: true,
-                finger_opening: (sim.finger_positions()[0]).clamp(0.0, FINGER_OPEN),
-                seed: self
-                    .seed
-                    .wrapping_mul(1_000_003)
-                    .wrapping_add(step_index * 101 + attempt as u64),
-                control_period: self.config.physics.dt,
-                ..self.config.plan.clone()
-            };
-            let plan = self
-                .planner
-                .plan_to_pose(&start, &action.pose, &world, &opts)?;
-            info.perturbation_tries += plan.heuristics.perturbation_tries;
-            info.z_offset_waypoint |= plan.heuristics.z_offset_waypoint;
-            if let Some(f) = plan.failure {
-                // A failed re-plan after a partial execution keeps the motion already done.
-                if info.executions == 0 {
-                    info.failure = Some(f);
+            });
+            let arrived = self.move_arm(action, &mut info)?;
+            if arrived || info.failure.is_some() || last_chance {
+                if let Some(a) = self.actions.last_mut() {
+                    a.gripper_open = action.gripper_open;
                 }
-                break;
-            }
-            let (q, qd) = stretch_to_period(
-                &plan.trajectory.positions,
-                &plan.trajectory.velocities,
-                self.config.physics.substeps,
-            );
-            self.execute(&q, &qd)?;
-            info.executions += 1;
-            let tcp = self.sim()?.tcp_pose();
-            info.final_error = (
-                translation_error(&tcp, &action.pose),
-                rotation_error(&tcp, &action.pose),
-            );
-            if info.final_error.0 <= self.config.tolerance.0
-                && info.final_error.1 <= self.config.tolerance.1
-            {
                 break;
             }
         }
@@ -439,6 +413,53 @@ impl Env {
         info.success = self.update_success()?;
         info.frames = first_frame..self.frames.len();
         Ok(info)
+    }
+
+    /// One planning call and, when it succeeds, its execution. Returns whether the TCP ended
+    /// within the tolerance.
+    fn move_arm(&mut self, action: &Waypoint, info: &mut StepInfo) -> SimResult<bool> {
+        self.plan_calls += 1;
+        let sim = self.sim()?;
+        let start = sim.joint_positions();
+        let world = self.collision_world(sim)?;
+        let opts = PlanOptions {
+            ignore_collisions: action.ignore_collisions,
+            allowed: AllowedContacts::none().pair("table", "panda_link0"),
+            ignore_start_contacts: true,
+            finger_opening: (sim.finger_positions()[0]).clamp(0.0, FINGER_OPEN),
+            seed: self
+                .seed
+                .wrapping_mul(1_000_003)
+                .wrapping_add(self.plan_calls),
+            control_period: self.config.physics.dt,
+            ..self.config.plan.clone()
+        };
+        let plan = self
+            .planner
+            .plan_to_pose(&start, &action.pose, &world, &opts)?;
+        info.perturbation_tries += plan.heuristics.perturbation_tries;
+        info.z_offset_waypoint |= plan.heuristics.z_offset_waypoint;
+        if let Some(f) = plan.failure {
+            // A failed re-plan after a partial execution keeps the motion already done.
+            if info.executions == 0 {
+                info.failure = Some(f);
+            }
+            return Ok(false);
+        }
+        let (q, qd) = stretch_to_period(
+            &plan.trajectory.positions,
+            &plan.trajectory.velocities,
+            self.config.physics.substeps,
+        );
+        self.execute(&q, &qd)?;
+        info.executions += 1;
+        let tcp = self.sim()?.tcp_pose();
+        info.final_error = (
+            translation_error(&tcp, &action.pose),
+            rotation_error(&tcp, &action.pose),
+        );
+        Ok(info.final_error.0 <= self.config.tolerance.0
+            && info.final_error.1 <= self.config.tolerance.1)
     }
 
     /// Tracks a trajectory sampled at the physics rate. With one solver iteration the motor gets

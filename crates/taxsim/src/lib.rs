@@ -7,10 +7,13 @@
 
 pub mod camera;
 pub mod convert;
+pub mod demos;
 pub mod env;
 pub mod error;
 pub mod labels;
 pub mod physics;
+pub mod png_export;
+pub mod replay;
 pub mod robot;
 pub mod scene;
 pub mod sensors;
