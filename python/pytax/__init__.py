@@ -4,6 +4,14 @@ Geometry (taxpose-core): ``procrustes``, ``procrustes_batch``, ``two_way_procrus
 ``farthest_point_sample``, ``voxel_downsample``, ``remove_outliers``, ``knn``,
 ``detect_keyframes``.
 
+Robot (planner): ``Panda`` with ``fk``, ``fk_link``, ``ik`` and ``joint_limits``.
+
+Simulator (taxsim): ``tasks()``, ``Env`` (Gymnasium calling convention; ``pytax.gym.make``
+wraps it as a real ``gymnasium.Env``), ``run_expert``, ``generate_demos``.
+
+Episodes (MCAP logs): ``read_episode``, ``Episode.write``, ``episode_summary``,
+``keyframe_samples``.
+
 Every function takes numpy arrays (float32 or float64 where points are concerned), releases
 the GIL for heavy work and raises ``ValueError`` with the Rust message on bad input.
 
@@ -15,25 +23,43 @@ True
 """
 
 from pytax._native import (
+    Env,
+    Episode,
+    Panda,
     __version__,
     detect_keyframes,
+    episode_summary,
     farthest_point_sample,
+    generate_demos,
+    keyframe_samples,
     knn,
     procrustes,
     procrustes_batch,
+    read_episode,
     remove_outliers,
+    run_expert,
+    tasks,
     two_way_procrustes,
     voxel_downsample,
 )
 
 __all__ = [
+    "Env",
+    "Episode",
+    "Panda",
     "__version__",
     "detect_keyframes",
+    "episode_summary",
     "farthest_point_sample",
+    "generate_demos",
+    "keyframe_samples",
     "knn",
     "procrustes",
     "procrustes_batch",
+    "read_episode",
     "remove_outliers",
+    "run_expert",
+    "tasks",
     "two_way_procrustes",
     "voxel_downsample",
 ]

@@ -1,6 +1,7 @@
 """Type stubs of the native module (crates/pytax)."""
 
-from typing import Literal
+import os
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -47,3 +48,157 @@ def detect_keyframes(
     variant: Literal["rlbench", "pregrasp"] = "rlbench",
 ) -> list[int]:
     """Keyframe indices (RLBench keypoint discovery, clamped look-backs)."""
+
+# --- Episodes (taxpose-core log / dataset) -------------------------------------------------------
+
+class Episode:
+    """A recorded demonstration or rollout; read with read_episode, write with .write."""
+
+    @property
+    def task(self) -> str: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def variation(self) -> int: ...
+    @property
+    def success(self) -> bool: ...
+    @property
+    def sim_version(self) -> str: ...
+    @property
+    def times(self) -> npt.NDArray[np.float64]:
+        """(T,) simulation time in seconds."""
+    @property
+    def joint_positions(self) -> npt.NDArray[np.float64]:
+        """(T, 7)."""
+    @property
+    def joint_velocities(self) -> npt.NDArray[np.float64]:
+        """(T, 7)."""
+    @property
+    def finger_positions(self) -> npt.NDArray[np.float64]:
+        """(T, 2)."""
+    @property
+    def gripper_open(self) -> npt.NDArray[np.bool_]:
+        """(T,)."""
+    @property
+    def gripper_pose(self) -> npt.NDArray[np.float64]:
+        """(T, 4, 4) TCP poses."""
+    @property
+    def actions(self) -> list[dict[str, Any]]:
+        """{frame, pose (4, 4), gripper_open, ignore_collisions} per commanded action."""
+    @property
+    def events(self) -> list[dict[str, Any]]:
+        """{kind: keyframe|grasp|release|success, frame[, object]} in recorded order."""
+    @property
+    def keyframes(self) -> list[int]:
+        """RLBench keyframes with default parameters."""
+    def keyframes_with(
+        self,
+        variant: Literal["rlbench", "pregrasp"] = "rlbench",
+        velocity_threshold: float = 0.1,
+        stopped_buffer: int = 4,
+    ) -> list[int]: ...
+    @property
+    def observed_frames(self) -> list[int]: ...
+    def observation(self, i: int) -> dict[str, Any]:
+        """points (N, 3) float32, rgb (N, 3) uint8, labels (N,) int32, images {camera: {...}}.
+
+        IndexError when i is out of range, ValueError when frame i has no observation."""
+    def object_poses(self, i: int) -> dict[str, npt.NDArray[np.float64]]: ...
+    @property
+    def label_names(self) -> dict[int, str]: ...
+    @property
+    def labels(self) -> list[dict[str, Any]]: ...
+    @property
+    def phases(self) -> list[dict[str, Any]]:
+        """{name, action_objects, gripper_open, ignore_collisions} per phase."""
+    def write(
+        self,
+        path: str | os.PathLike[str],
+        observations: Literal["all", "keyframes", "none"] = "all",
+        images: bool = True,
+        compression_level: int | None = 3,
+    ) -> None:
+        """Write as a zstd-compressed MCAP file (docs/episode-format.md)."""
+    def __len__(self) -> int: ...
+
+def read_episode(path: str | os.PathLike[str]) -> Episode:
+    """FileNotFoundError if missing; ValueError if truncated, corrupted or not an episode."""
+
+def episode_summary(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """task, seed, variation, success, sim_version, frames, keyframes, channels, bytes, times."""
+
+def keyframe_samples(
+    episode: Episode, variant: Literal["rlbench", "pregrasp"] = "rlbench", teleport: bool = False
+) -> list[dict[str, Any]]:
+    """Per phase: phase, phase_index, start_frame, key_frame, action_/anchor_ points/rgb/labels,
+    T_action, T_next, T_star (4, 4)."""
+
+def _synthetic_episode(seed: int = 0) -> Episode:
+    """Test fixture: a small deterministic synthetic episode (not a simulation)."""
+
+class Panda:
+    """The Franka Panda of the planner's URDF (base at the origin)."""
+
+    def __init__(self) -> None: ...
+    @property
+    def joint_limits(self) -> npt.NDArray[np.float64]:
+        """(7, 2) lower and upper limits (rad)."""
+    @property
+    def home(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def link_names(self) -> list[str]: ...
+    def fk(self, q: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """(4, 4) TCP pose."""
+    def fk_link(self, q: npt.ArrayLike, name: str) -> npt.NDArray[np.float64]:
+        """(4, 4) pose of a URDF link."""
+    def ik(
+        self, target: npt.ArrayLike, q_seed: npt.ArrayLike | None = None, seed: int = 0
+    ) -> npt.NDArray[np.float64] | None:
+        """Joint values reaching the TCP target, or None when unreachable."""
+
+def tasks() -> list[str]:
+    """Names of the simulator's tasks."""
+
+class Env:
+    """A task environment with the Gymnasium calling convention."""
+
+    def __init__(
+        self,
+        task: str,
+        image_size: int = 128,
+        cameras: list[str] | None = None,
+        images: bool = False,
+        action_repeats: int | None = None,
+    ) -> None: ...
+    def reset(self, seed: int | None = None) -> tuple[dict, dict]:
+        """Builds the scene of `seed`; returns (obs, info)."""
+    def step(self, action: dict) -> tuple[dict, float, bool, bool, dict]:
+        """action = {"pose": (4, 4), "gripper_open": bool, "ignore_collisions": bool}."""
+    def episode(self, images: bool = True) -> Episode:
+        """The episode recorded since the last reset."""
+    def expert_actions(self) -> list[dict]:
+        """The expert's waypoints for the current scene."""
+    @property
+    def label_names(self) -> dict[int, str]: ...
+    @property
+    def phases(self) -> list[dict]: ...
+    @property
+    def task(self) -> str: ...
+    @property
+    def camera_names(self) -> list[str]: ...
+    @property
+    def image_size(self) -> int: ...
+
+def run_expert(task: str, seed: int, image_size: int = 128) -> Episode:
+    """One expert demonstration in memory (check `.success`)."""
+
+def generate_demos(
+    task: str,
+    episodes: int,
+    seed: int,
+    out_dir: str,
+    image_size: int = 128,
+    jobs: int = 0,
+    images: bool = True,
+) -> list[str]:
+    """Paths of `episodes` successful expert demos written as MCAP files."""

@@ -7,9 +7,9 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from taxpolicy import __version__, demo_geometry
+from taxpolicy import __version__, demo_geometry, train
 
-SUBCOMMANDS = [demo_geometry]
+SUBCOMMANDS = [demo_geometry, train]
 
 
 def build_parser() -> argparse.ArgumentParser:

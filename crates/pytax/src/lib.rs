@@ -4,8 +4,11 @@
 use pyo3::prelude::*;
 
 mod arrays;
+mod episode;
 mod errors;
 mod geometry;
+mod robot;
+mod sim;
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -18,5 +21,15 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(geometry::remove_outliers, m)?)?;
     m.add_function(wrap_pyfunction!(geometry::knn, m)?)?;
     m.add_function(wrap_pyfunction!(geometry::detect_keyframes, m)?)?;
+    m.add_class::<episode::PyEpisode>()?;
+    m.add_function(wrap_pyfunction!(episode::read_episode, m)?)?;
+    m.add_function(wrap_pyfunction!(episode::episode_summary, m)?)?;
+    m.add_function(wrap_pyfunction!(episode::keyframe_samples, m)?)?;
+    m.add_function(wrap_pyfunction!(episode::synthetic_episode, m)?)?;
+    m.add_class::<robot::PyPanda>()?;
+    m.add_class::<sim::PyEnv>()?;
+    m.add_function(wrap_pyfunction!(sim::tasks, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::run_expert, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::generate_demos, m)?)?;
     Ok(())
 }

@@ -63,6 +63,77 @@ pub struct Observation {
     pub images: Vec<CameraImage>,
 }
 
+/// How one camera is set up: resolution, pinhole intrinsics and where it is mounted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CameraConfig {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    /// fx, fy, cx, cy in pixels.
+    pub intrinsics: [f64; 4],
+    /// Body the camera is attached to (`"world"` for fixed cameras, a link name for the wrist).
+    pub mount: String,
+    /// Camera pose in the mount's frame (x right, y down, z forward).
+    pub mount_pose: Pose,
+}
+
+/// Geometry of one primitive shape of the scene.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Geometry {
+    /// Full edge lengths along x, y, z (m).
+    Box {
+        size: [f64; 3],
+    },
+    Sphere {
+        radius: f64,
+    },
+    /// Axis along the shape's local z.
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+}
+
+/// One primitive shape of the scene, for visualization (Foxglove `SceneUpdate`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneShape {
+    /// Unique entity id, e.g. `"table"` or `"cup/body"`.
+    pub name: String,
+    /// Frame the shape moves with: `"world"` for fixed geometry, otherwise the name of a body in
+    /// [`Frame::object_poses`] or [`Frame::link_poses`].
+    pub frame: String,
+    /// Shape pose in `frame`.
+    pub pose: Pose,
+    pub geometry: Geometry,
+    /// Linear RGBA in 0..1.
+    pub color: [f32; 4],
+}
+
+/// Something that happened during an episode, recorded as it happened.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Event {
+    /// The frame is a keyframe (the recorder's own rule, usually RLBench's).
+    Keyframe { frame: usize },
+    /// The gripper closed on `object`.
+    Grasp { frame: usize, object: String },
+    /// The gripper let go of `object`.
+    Release { frame: usize, object: String },
+    /// The task's success condition first held.
+    Success { frame: usize },
+}
+
+impl Event {
+    /// Frame index at which the event happened.
+    pub fn frame(&self) -> usize {
+        match self {
+            Event::Keyframe { frame }
+            | Event::Grasp { frame, .. }
+            | Event::Release { frame, .. }
+            | Event::Success { frame } => *frame,
+        }
+    }
+}
+
 /// The pose of a named body at one frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BodyPose {
@@ -84,7 +155,25 @@ pub struct Frame {
     pub gripper_pose: Pose,
     /// Poses of the movable task bodies.
     pub object_poses: Vec<BodyPose>,
+    /// World poses of the robot's links (for visualization; may be empty).
+    pub link_poses: Vec<BodyPose>,
     pub observation: Option<Observation>,
+}
+
+impl Default for Frame {
+    fn default() -> Self {
+        Self {
+            time: 0.0,
+            joint_positions: [0.0; ARM_DOF],
+            joint_velocities: [0.0; ARM_DOF],
+            finger_positions: [0.0; 2],
+            gripper_open: true,
+            gripper_pose: Pose::identity(),
+            object_poses: Vec::new(),
+            link_poses: Vec::new(),
+            observation: None,
+        }
+    }
 }
 
 /// A commanded action: a TCP pose, the gripper state after reaching it, and the planning flag.
@@ -98,7 +187,7 @@ pub struct Action {
 }
 
 /// A whole demonstration or rollout.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Episode {
     pub task: String,
     pub seed: u64,
@@ -108,6 +197,14 @@ pub struct Episode {
     pub phases: Vec<PhaseSpec>,
     pub frames: Vec<Frame>,
     pub actions: Vec<Action>,
+    /// Keyframes, grasps, releases and success, in the order they happened.
+    pub events: Vec<Event>,
+    /// Primitive shapes of the scene (visualization only).
+    pub scene: Vec<SceneShape>,
+    /// The cameras' set-up.
+    pub cameras: Vec<CameraConfig>,
+    /// Version of the simulator that recorded the episode (empty if unknown).
+    pub sim_version: String,
 }
 
 impl Episode {

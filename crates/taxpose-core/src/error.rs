@@ -34,6 +34,16 @@ pub enum CoreError {
     /// A k-d tree could not be built.
     #[error("spatial index: {0}")]
     Index(String),
+    /// An episode log (MCAP) could not be written or read: truncated, corrupted, foreign or
+    /// inconsistent.
+    #[error("episode log: {0}")]
+    Log(String),
+    /// A file could not be opened, read or written.
+    #[error("I/O error: {0}")]
+    Io(String),
+    /// A file does not exist.
+    #[error("file not found: {0}")]
+    NotFound(String),
 }
 
 /// Result alias used throughout the crate.

@@ -35,6 +35,7 @@ pub mod dataset;
 pub mod episode;
 pub mod error;
 pub mod keyframe;
+pub mod log;
 pub mod neighbors;
 pub mod phase;
 pub mod pointcloud;
@@ -46,8 +47,10 @@ pub use dataset::{keyframe_samples, split_action_anchor, ActionPlacement, PhaseS
 pub use episode::{
     Action, BodyPose, CameraImage, Episode, Frame, LabelInfo, LabelKind, Observation,
 };
+pub use episode::{CameraConfig, Event, Geometry, SceneShape};
 pub use error::{CoreError, Result};
 pub use keyframe::{detect_keyframes, KeyframeParams, KeyframeVariant};
+pub use log::{read_episode, summarize, write_episode, EpisodeSummary, WriteOptions};
 pub use neighbors::{knn, remove_outliers};
 pub use phase::PhaseSpec;
 pub use pointcloud::PointCloud;

@@ -74,6 +74,7 @@ fn episode() -> Episode {
                 name: "cube".into(),
                 pose: Isometry3::identity(),
             }],
+            link_poses: vec![],
             observation: [0, 3, 6].contains(&i).then(|| Observation {
                 cloud: cloud_at(i),
                 images: vec![],
@@ -99,6 +100,7 @@ fn episode() -> Episode {
         ],
         frames,
         actions: vec![],
+        ..Default::default()
     }
 }
 

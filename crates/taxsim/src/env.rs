@@ -420,7 +420,10 @@ impl Env {
     fn move_arm(&mut self, action: &Waypoint, info: &mut StepInfo) -> SimResult<bool> {
         self.plan_calls += 1;
         let sim = self.sim()?;
-        let start = sim.joint_positions();
+        // Motors can overshoot a goal at a joint limit by a hair; plan from the limit instead of
+        // refusing the start.
+        let mut start = sim.joint_positions();
+        self.planner.panda().clamp(&mut start);
         let world = self.collision_world(sim)?;
         let opts = PlanOptions {
             ignore_collisions: action.ignore_collisions,

@@ -197,7 +197,7 @@ pub fn build_robot(
                 to_vec(&Vector3::new(i[(0, 0)], i[(1, 1)], i[(2, 2)]).map(|v| v.max(1e-6))),
             )
             .transform_by(&to_pose(&(link_in_body * link.inertial.origin)));
-            *mass.entry(body).or_insert_with(MassProperties::default) += mp;
+            *mass.entry(body).or_default() += mp;
         }
     }
     for (body, mp) in mass {

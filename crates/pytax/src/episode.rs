@@ -1,0 +1,482 @@
+//! Bindings of the recorded episode and its MCAP log (taxpose-core `episode`, `log`, `dataset`).
+
+use std::path::PathBuf;
+
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
+use pyo3::exceptions::{PyFileNotFoundError, PyIndexError, PyOSError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use taxpose_core::log::{self, ObservationFrames, WriteOptions};
+use taxpose_core::{
+    self as core, ActionPlacement, CameraImage, CoreError, Episode, Event, KeyframeParams,
+    KeyframeVariant, PointCloud,
+};
+
+use crate::arrays::pose_to_array;
+use crate::errors::{core_err, guard, value_err};
+
+/// File errors keep their Python type: a missing path is `FileNotFoundError`, other I/O
+/// failures `OSError`; everything else (corrupted or foreign files) is `ValueError`.
+fn file_err(e: CoreError) -> PyErr {
+    match e {
+        CoreError::NotFound(p) => PyFileNotFoundError::new_err(format!("no such file: {p}")),
+        CoreError::Io(m) => PyOSError::new_err(m),
+        other => core_err(other),
+    }
+}
+
+fn rows<'py, T: numpy::Element + Copy, const N: usize>(
+    py: Python<'py>,
+    v: &[[T; N]],
+) -> PyResult<Bound<'py, PyArray2<T>>> {
+    Array2::from_shape_vec((v.len(), N), v.as_flattened().to_vec())
+        .map(|a| a.into_pyarray(py))
+        .map_err(|e| value_err(e.to_string()))
+}
+
+pub(crate) fn cloud_into<'py>(
+    d: &Bound<'py, PyDict>,
+    prefix: &str,
+    c: &PointCloud,
+) -> PyResult<()> {
+    let py = d.py();
+    d.set_item(format!("{prefix}points"), rows(py, &c.xyz)?)?;
+    d.set_item(format!("{prefix}rgb"), rows(py, &c.rgb)?)?;
+    d.set_item(format!("{prefix}labels"), c.labels.clone().into_pyarray(py))?;
+    Ok(())
+}
+
+pub(crate) fn image_dict<'py>(py: Python<'py>, img: &CameraImage) -> PyResult<Bound<'py, PyDict>> {
+    let (h, w) = (img.height as usize, img.width as usize);
+    let d = PyDict::new(py);
+    let shape_err = |e: numpy::ndarray::ShapeError| value_err(e.to_string());
+    if !img.rgb.is_empty() {
+        let a = Array3::from_shape_vec((h, w, 3), img.rgb.clone()).map_err(shape_err)?;
+        d.set_item("rgb", a.into_pyarray(py))?;
+    }
+    if !img.depth.is_empty() {
+        let a = Array2::from_shape_vec((h, w), img.depth.clone()).map_err(shape_err)?;
+        d.set_item("depth", a.into_pyarray(py))?;
+    }
+    if !img.labels.is_empty() {
+        let a = Array2::from_shape_vec((h, w), img.labels.clone()).map_err(shape_err)?;
+        d.set_item("labels", a.into_pyarray(py))?;
+    }
+    d.set_item("intrinsics", img.intrinsics.to_vec().into_pyarray(py))?;
+    d.set_item("extrinsics", pose_to_array(py, &img.extrinsics))?;
+    Ok(d)
+}
+
+fn params(variant: &str, velocity_threshold: f64, stopped_buffer: i64) -> PyResult<KeyframeParams> {
+    Ok(KeyframeParams {
+        velocity_threshold,
+        stopped_buffer,
+        variant: variant.parse::<KeyframeVariant>().map_err(core_err)?,
+    })
+}
+
+/// A recorded demonstration or rollout (read with `pytax.read_episode`).
+#[pyclass(module = "pytax._native", name = "Episode", frozen)]
+pub struct PyEpisode {
+    pub inner: Episode,
+}
+
+#[pymethods]
+impl PyEpisode {
+    #[getter]
+    fn task(&self) -> &str {
+        &self.inner.task
+    }
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.inner.seed
+    }
+    #[getter]
+    fn variation(&self) -> u32 {
+        self.inner.variation
+    }
+    #[getter]
+    fn success(&self) -> bool {
+        self.inner.success
+    }
+    #[getter]
+    fn sim_version(&self) -> &str {
+        &self.inner.sim_version
+    }
+
+    /// (T,) float64 simulation times in seconds.
+    #[getter]
+    fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self.inner.frames.iter().map(|f| f.time).collect();
+        v.into_pyarray(py)
+    }
+    /// (T, 7) float64.
+    #[getter]
+    fn joint_positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let v: Vec<[f64; 7]> = self
+            .inner
+            .frames
+            .iter()
+            .map(|f| f.joint_positions)
+            .collect();
+        rows(py, &v)
+    }
+    /// (T, 7) float64.
+    #[getter]
+    fn joint_velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let v: Vec<[f64; 7]> = self
+            .inner
+            .frames
+            .iter()
+            .map(|f| f.joint_velocities)
+            .collect();
+        rows(py, &v)
+    }
+    /// (T, 2) float64 finger joint positions (m).
+    #[getter]
+    fn finger_positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let v: Vec<[f64; 2]> = self
+            .inner
+            .frames
+            .iter()
+            .map(|f| f.finger_positions)
+            .collect();
+        rows(py, &v)
+    }
+    /// (T,) bool.
+    #[getter]
+    fn gripper_open<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        let v: Vec<bool> = self.inner.frames.iter().map(|f| f.gripper_open).collect();
+        Array1::from(v).into_pyarray(py)
+    }
+    /// (T, 4, 4) float64 TCP poses.
+    #[getter]
+    fn gripper_pose<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray3<f64>> {
+        let frames = &self.inner.frames;
+        let mut out = Array3::<f64>::zeros((frames.len(), 4, 4));
+        for (i, f) in frames.iter().enumerate() {
+            let m = f.gripper_pose.to_homogeneous();
+            for r in 0..4 {
+                for c in 0..4 {
+                    out[(i, r, c)] = m[(r, c)];
+                }
+            }
+        }
+        out.into_pyarray(py)
+    }
+    /// Poses of the movable bodies at frame i: {name: (4, 4)}.
+    fn object_poses<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
+        let f = self.frame(i)?;
+        let d = PyDict::new(py);
+        for b in &f.object_poses {
+            d.set_item(&b.name, pose_to_array(py, &b.pose))?;
+        }
+        Ok(d)
+    }
+    /// Commanded actions: dicts {frame, pose (4, 4), gripper_open, ignore_collisions}.
+    #[getter]
+    fn actions<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.inner
+            .actions
+            .iter()
+            .map(|a| {
+                let d = PyDict::new(py);
+                d.set_item("frame", a.frame)?;
+                d.set_item("pose", pose_to_array(py, &a.pose))?;
+                d.set_item("gripper_open", a.gripper_open)?;
+                d.set_item("ignore_collisions", a.ignore_collisions)?;
+                Ok(d)
+            })
+            .collect()
+    }
+    /// Recorded events: dicts {kind: "keyframe"|"grasp"|"release"|"success", frame[, object]}.
+    #[getter]
+    fn events<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.inner
+            .events
+            .iter()
+            .map(|e| {
+                let d = PyDict::new(py);
+                d.set_item("frame", e.frame())?;
+                match e {
+                    Event::Keyframe { .. } => d.set_item("kind", "keyframe")?,
+                    Event::Success { .. } => d.set_item("kind", "success")?,
+                    Event::Grasp { object, .. } => {
+                        d.set_item("kind", "grasp")?;
+                        d.set_item("object", object)?;
+                    }
+                    Event::Release { object, .. } => {
+                        d.set_item("kind", "release")?;
+                        d.set_item("object", object)?;
+                    }
+                }
+                Ok(d)
+            })
+            .collect()
+    }
+    /// Keyframes under the RLBench rule with default parameters.
+    #[getter]
+    fn keyframes(&self) -> PyResult<Vec<usize>> {
+        guard(|| {
+            self.inner
+                .keyframes(&KeyframeParams::default())
+                .map_err(core_err)
+        })
+    }
+    /// Keyframes under another rule or parameters.
+    #[pyo3(signature = (variant="rlbench", velocity_threshold=0.1, stopped_buffer=4))]
+    fn keyframes_with(
+        &self,
+        variant: &str,
+        velocity_threshold: f64,
+        stopped_buffer: i64,
+    ) -> PyResult<Vec<usize>> {
+        guard(|| {
+            let p = params(variant, velocity_threshold, stopped_buffer)?;
+            self.inner.keyframes(&p).map_err(core_err)
+        })
+    }
+    /// Frames that carry an observation.
+    #[getter]
+    fn observed_frames(&self) -> Vec<usize> {
+        self.inner
+            .frames
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| f.observation.is_some())
+            .map(|(i, _)| i)
+            .collect()
+    }
+    /// The observation of frame i: `points` (N, 3) float32, `rgb` (N, 3) uint8, `labels` (N,)
+    /// int32 and `images` {camera: {"rgb" (H, W, 3), "depth" (H, W), "labels" (H, W),
+    /// "intrinsics" (fx, fy, cx, cy), "extrinsics" (4, 4)}}. IndexError when i is out of range,
+    /// ValueError when frame i has no observation.
+    fn observation<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
+        guard(|| {
+            let f = self.frame(i)?;
+            let obs = f.observation.as_ref().ok_or_else(|| {
+                value_err(format!(
+                    "frame {i} has no observation; observed frames are {:?}",
+                    self.observed_frames()
+                ))
+            })?;
+            let d = PyDict::new(py);
+            cloud_into(&d, "", &obs.cloud)?;
+            let images = PyDict::new(py);
+            for img in &obs.images {
+                images.set_item(&img.camera, image_dict(py, img)?)?;
+            }
+            d.set_item("images", images)?;
+            d.set_item("gripper_pose", pose_to_array(py, &f.gripper_pose))?;
+            d.set_item(
+                "joint_positions",
+                f.joint_positions.to_vec().into_pyarray(py),
+            )?;
+            d.set_item(
+                "joint_velocities",
+                f.joint_velocities.to_vec().into_pyarray(py),
+            )?;
+            d.set_item("gripper_open", f.gripper_open)?;
+            Ok(d)
+        })
+    }
+    /// {label id: body name}.
+    #[getter]
+    fn label_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for l in &self.inner.labels {
+            d.set_item(l.id, &l.name)?;
+        }
+        Ok(d)
+    }
+    /// The label map: dicts {id, name, kind, graspable}.
+    #[getter]
+    fn labels<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.inner
+            .labels
+            .iter()
+            .map(|l| {
+                let d = PyDict::new(py);
+                d.set_item("id", l.id)?;
+                d.set_item("name", &l.name)?;
+                let kind = match l.kind {
+                    core::LabelKind::Background => "background",
+                    core::LabelKind::RobotArm => "robot_arm",
+                    core::LabelKind::Gripper => "gripper",
+                    core::LabelKind::Object => "object",
+                };
+                d.set_item("kind", kind)?;
+                d.set_item("graspable", l.graspable)?;
+                Ok(d)
+            })
+            .collect()
+    }
+    /// Task phases: dicts {name, action_objects, gripper_open, ignore_collisions}.
+    #[getter]
+    fn phases<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.inner
+            .phases
+            .iter()
+            .map(|p| {
+                let d = PyDict::new(py);
+                d.set_item("name", &p.name)?;
+                d.set_item("action_objects", PyList::new(py, &p.action_objects)?)?;
+                d.set_item("gripper_open", p.gripper_open)?;
+                d.set_item("ignore_collisions", p.ignore_collisions)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// Writes the episode as MCAP. observations: "all" | "keyframes" | "none"; images: write
+    /// camera images too; compression_level: zstd level (0 = default) or None (uncompressed).
+    #[pyo3(signature = (path, observations="all", images=true, compression_level=Some(3)))]
+    fn write(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        observations: &str,
+        images: bool,
+        compression_level: Option<u32>,
+    ) -> PyResult<()> {
+        guard(|| {
+            let observations = match observations {
+                "all" => ObservationFrames::All,
+                "keyframes" => ObservationFrames::Keyframes,
+                "none" => ObservationFrames::None,
+                other => {
+                    return Err(value_err(format!(
+                        "observations must be \"all\", \"keyframes\" or \"none\", got {other:?}"
+                    )))
+                }
+            };
+            let opts = WriteOptions {
+                compression_level,
+                observations,
+                images,
+                ..Default::default()
+            };
+            let ep = &self.inner;
+            py.detach(|| log::write_episode(ep, &path, &opts))
+                .map_err(file_err)
+        })
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.frames.len()
+    }
+
+    fn __repr__(&self) -> String {
+        let e = &self.inner;
+        format!(
+            "Episode(task={:?}, seed={}, variation={}, success={}, frames={}, observed={}, actions={}, phases={})",
+            e.task,
+            e.seed,
+            e.variation,
+            if e.success { "True" } else { "False" },
+            e.frames.len(),
+            e.frames.iter().filter(|f| f.observation.is_some()).count(),
+            e.actions.len(),
+            e.phases.len()
+        )
+    }
+}
+
+impl PyEpisode {
+    fn frame(&self, i: usize) -> PyResult<&core::Frame> {
+        self.inner.frames.get(i).ok_or_else(|| {
+            PyIndexError::new_err(format!(
+                "frame {i} out of range for an episode of {} frames",
+                self.inner.frames.len()
+            ))
+        })
+    }
+}
+
+/// Reads an episode MCAP file. FileNotFoundError if missing, ValueError if truncated,
+/// corrupted or not a taxsim episode.
+#[pyfunction]
+pub fn read_episode(py: Python<'_>, path: PathBuf) -> PyResult<PyEpisode> {
+    guard(|| {
+        let inner = py.detach(|| log::read_episode(&path)).map_err(file_err)?;
+        Ok(PyEpisode { inner })
+    })
+}
+
+/// Summary of an episode file without decoding images: dict with task, seed, variation,
+/// success, sim_version, frames, keyframes, channels [(topic, schema, count)], bytes,
+/// start_time, end_time (s).
+#[pyfunction]
+pub fn episode_summary<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDict>> {
+    guard(|| {
+        let s = py.detach(|| log::summarize(&path)).map_err(file_err)?;
+        let d = PyDict::new(py);
+        d.set_item("task", s.task)?;
+        d.set_item("seed", s.seed)?;
+        d.set_item("variation", s.variation)?;
+        d.set_item("success", s.success)?;
+        d.set_item("sim_version", s.sim_version)?;
+        d.set_item("frames", s.frames)?;
+        d.set_item("keyframes", s.keyframes)?;
+        d.set_item("channels", s.channels)?;
+        d.set_item("bytes", s.bytes)?;
+        d.set_item("start_time", s.start_time_ns as f64 * 1e-9)?;
+        d.set_item("end_time", s.end_time_ns as f64 * 1e-9)?;
+        Ok(d)
+    })
+}
+
+/// One training sample per phase (taxpose-core `dataset::keyframe_samples`), with the
+/// keyframes of `variant` ("rlbench" or "pregrasp", default parameters). teleport: move the
+/// action cloud by T* to the keyframe pose (the authors' `teleport_initial_to_final`).
+#[pyfunction]
+#[pyo3(signature = (episode, variant="rlbench", teleport=false))]
+pub fn keyframe_samples<'py>(
+    py: Python<'py>,
+    episode: PyRef<'py, PyEpisode>,
+    variant: &str,
+    teleport: bool,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    guard(|| {
+        let ep = &episode.inner;
+        let p = params(variant, 0.1, 4)?;
+        let placement = if teleport {
+            ActionPlacement::Teleport
+        } else {
+            ActionPlacement::Observed
+        };
+        let samples = py
+            .detach(|| {
+                let kf = ep.keyframes(&p)?;
+                core::keyframe_samples(ep, &kf, placement)
+            })
+            .map_err(core_err)?;
+        samples
+            .iter()
+            .map(|s| {
+                let d = PyDict::new(py);
+                d.set_item("phase", &s.phase)?;
+                d.set_item("phase_index", s.phase_index)?;
+                d.set_item("start_frame", s.start_frame)?;
+                d.set_item("key_frame", s.key_frame)?;
+                cloud_into(&d, "action_", &s.action)?;
+                cloud_into(&d, "anchor_", &s.anchor)?;
+                d.set_item("T_action", pose_to_array(py, &s.t_action))?;
+                d.set_item("T_next", pose_to_array(py, &s.t_next))?;
+                d.set_item("T_star", pose_to_array(py, &s.t_star))?;
+                Ok(d)
+            })
+            .collect()
+    })
+}
+
+/// Test fixture: a small deterministic synthetic episode (12 frames, 2 phases, labelled clouds
+/// and a 4x3 image at frame 0 and the keyframes). Not a simulation.
+#[pyfunction]
+#[pyo3(name = "_synthetic_episode", signature = (seed=0))]
+pub fn synthetic_episode(seed: u64) -> PyEpisode {
+    PyEpisode {
+        inner: log::synthetic_episode(seed),
+    }
+}

@@ -1,0 +1,328 @@
+//! Bindings of taxsim: the task list, the Gymnasium-style `Env`, experts and demo generation.
+
+use std::path::PathBuf;
+
+use numpy::{AllowTypeChange, IntoPyArray, PyArrayLike2};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use taxpose_core::log::WriteOptions;
+use taxpose_core::{Frame, Observation};
+use taxsim::demos::{generate_demos as gen_demos, DemoRequest};
+use taxsim::task::Waypoint;
+use taxsim::{SimError, StepInfo};
+
+use crate::arrays::{pose_from_array, pose_to_array};
+use crate::episode::{cloud_into, image_dict, PyEpisode};
+use crate::errors::guard;
+
+/// Input problems are ValueError; everything else the simulator reports is RuntimeError.
+pub fn sim_err(e: SimError) -> PyErr {
+    match e {
+        SimError::UnknownTask { .. } | SimError::InvalidAction(_) | SimError::Core(_) => {
+            PyValueError::new_err(e.to_string())
+        }
+        _ => PyRuntimeError::new_err(e.to_string()),
+    }
+}
+
+fn config(
+    image_size: u32,
+    cameras: Option<Vec<String>>,
+    action_repeats: Option<usize>,
+) -> PyResult<taxsim::EnvConfig> {
+    if !(16..=1024).contains(&image_size) {
+        return Err(PyValueError::new_err(format!(
+            "image_size must be in 16..=1024, got {image_size}"
+        )));
+    }
+    let mut c = taxsim::EnvConfig {
+        image_size,
+        ..Default::default()
+    };
+    if let Some(cams) = cameras {
+        c.cameras = cams;
+    }
+    if let Some(r) = action_repeats {
+        c.action_repeats = r;
+    }
+    Ok(c)
+}
+
+/// The observation dict of API.md from a frame and its rendering.
+pub fn obs_dict<'py>(
+    py: Python<'py>,
+    f: &Frame,
+    obs: &Observation,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    cloud_into(&d, "", &obs.cloud)?;
+    d.set_item("gripper_pose", pose_to_array(py, &f.gripper_pose))?;
+    d.set_item(
+        "joint_positions",
+        f.joint_positions.to_vec().into_pyarray(py),
+    )?;
+    d.set_item(
+        "joint_velocities",
+        f.joint_velocities.to_vec().into_pyarray(py),
+    )?;
+    d.set_item("gripper_open", f.gripper_open)?;
+    if !obs.images.is_empty() {
+        let images = PyDict::new(py);
+        for img in &obs.images {
+            images.set_item(&img.camera, image_dict(py, img)?)?;
+        }
+        d.set_item("images", images)?;
+    }
+    Ok(d)
+}
+
+fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("success", i.success)?;
+    d.set_item("failure", i.failure.map(|f| f.to_string()))?;
+    d.set_item("failure_kind", i.failure.map(|f| format!("{f:?}")))?;
+    d.set_item("executions", i.executions)?;
+    d.set_item("perturbation_tries", i.perturbation_tries)?;
+    d.set_item("z_offset_waypoint", i.z_offset_waypoint)?;
+    d.set_item("final_error_m", i.final_error.0)?;
+    d.set_item("final_error_rad", i.final_error.1)?;
+    d.set_item("grasped", i.grasped.clone())?;
+    d.set_item("released", i.released.clone())?;
+    d.set_item("frames", (i.frames.start, i.frames.end))?;
+    Ok(d)
+}
+
+/// Names of the tasks.
+#[pyfunction]
+pub fn tasks() -> Vec<&'static str> {
+    taxsim::tasks::names()
+}
+
+/// A task environment with the Gymnasium calling convention.
+///
+/// `reset(seed=None) -> (obs, info)`; `step(action) -> (obs, reward, terminated, truncated,
+/// info)` where `action = {"pose": (4, 4), "gripper_open": bool, "ignore_collisions": bool}`.
+/// A step plans a collision-free motion (or a straight line when collisions are ignored),
+/// tracks it with the joint motors, then sets the gripper. reward is 1.0 on success, which also
+/// terminates the episode.
+#[pyclass(module = "pytax._native", name = "Env")]
+pub struct PyEnv {
+    env: taxsim::Env,
+    images: bool,
+    next_seed: u64,
+}
+
+#[pymethods]
+impl PyEnv {
+    #[new]
+    #[pyo3(signature = (task, image_size=128, cameras=None, images=false, action_repeats=None))]
+    fn new(
+        task: &str,
+        image_size: u32,
+        cameras: Option<Vec<String>>,
+        images: bool,
+        action_repeats: Option<usize>,
+    ) -> PyResult<Self> {
+        guard(|| {
+            let env = taxsim::Env::new(task, config(image_size, cameras, action_repeats)?)
+                .map_err(sim_err)?;
+            Ok(Self {
+                env,
+                images,
+                next_seed: 0,
+            })
+        })
+    }
+
+    /// Builds the scene of `seed` (default: the previous seed + 1, starting at 0).
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+    ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+        let seed = seed.unwrap_or(self.next_seed);
+        self.next_seed = seed.wrapping_add(1);
+        let images = self.images;
+        let env = &mut self.env;
+        let (frame, obs) = py
+            .detach(|| {
+                env.reset(seed)?;
+                env.observe(images)
+            })
+            .map_err(sim_err)?;
+        let info = PyDict::new(py);
+        info.set_item("seed", seed)?;
+        info.set_item("success", false)?;
+        Ok((obs_dict(py, &frame, &obs)?, info))
+    }
+
+    /// Executes one action. Planning failures do not raise: the arm stays put and
+    /// `info["failure"]` says why.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyDict>,
+    ) -> PyResult<(Bound<'py, PyDict>, f64, bool, bool, Bound<'py, PyDict>)> {
+        let pose = action
+            .get_item("pose")?
+            .ok_or_else(|| PyValueError::new_err("action needs a 'pose' (4, 4)"))?;
+        let pose: PyArrayLike2<'py, f64, AllowTypeChange> = pose.extract()?;
+        let pose = pose_from_array(&pose.as_array(), "action['pose']")?;
+        let flag = |k: &str, default: bool| -> PyResult<bool> {
+            Ok(match action.get_item(k)? {
+                Some(v) => v.is_truthy()?,
+                None => default,
+            })
+        };
+        let w = Waypoint {
+            pose,
+            gripper_open: flag("gripper_open", true)?,
+            ignore_collisions: flag("ignore_collisions", false)?,
+        };
+        let images = self.images;
+        let env = &mut self.env;
+        let (info, frame, obs) = py
+            .detach(|| {
+                let info = env.step(&w)?;
+                let (f, o) = env.observe(images)?;
+                Ok::<_, SimError>((info, f, o))
+            })
+            .map_err(sim_err)?;
+        let reward = if info.success { 1.0 } else { 0.0 };
+        Ok((
+            obs_dict(py, &frame, &obs)?,
+            reward,
+            info.success,
+            false,
+            info_dict(py, &info)?,
+        ))
+    }
+
+    /// The episode recorded since the last reset, with observations at frame 0, the keyframes
+    /// and the last frame (and camera images when `images`).
+    #[pyo3(signature = (images=true))]
+    fn episode(&self, py: Python<'_>, images: bool) -> PyResult<PyEpisode> {
+        let env = &self.env;
+        let inner = py.detach(|| env.episode(images, &[])).map_err(sim_err)?;
+        Ok(PyEpisode { inner })
+    }
+
+    /// {label: body name} of the current scene.
+    #[getter]
+    fn label_names<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        let sim = self.env.sim().map_err(sim_err)?;
+        for l in &sim.labels.infos {
+            d.set_item(l.id, &l.name)?;
+        }
+        Ok(d)
+    }
+
+    /// The task's phases: name, action_objects, gripper_open (after), ignore_collisions.
+    #[getter]
+    fn phases<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.env
+            .phases()
+            .iter()
+            .map(|p| {
+                let d = PyDict::new(py);
+                d.set_item("name", &p.name)?;
+                d.set_item("action_objects", p.action_objects.clone())?;
+                d.set_item("gripper_open", p.gripper_open)?;
+                d.set_item("ignore_collisions", p.ignore_collisions)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    #[getter]
+    fn task(&self) -> &'static str {
+        self.env.task().name()
+    }
+
+    #[getter]
+    fn camera_names(&self) -> Vec<String> {
+        self.env.cameras().iter().map(|c| c.name.clone()).collect()
+    }
+
+    #[getter]
+    fn image_size(&self) -> u32 {
+        self.env.config().image_size
+    }
+
+    /// The expert's waypoints for the current scene, as action dicts.
+    fn expert_actions<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let sim = self.env.sim().map_err(sim_err)?;
+        let ws = self.env.task().expert(sim).map_err(sim_err)?;
+        ws.iter()
+            .map(|w| {
+                let d = PyDict::new(py);
+                d.set_item("pose", pose_to_array(py, &w.pose))?;
+                d.set_item("gripper_open", w.gripper_open)?;
+                d.set_item("ignore_collisions", w.ignore_collisions)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Env(task={:?}, image_size={})",
+            self.env.task().name(),
+            self.env.config().image_size
+        )
+    }
+}
+
+/// One expert demonstration in memory (check `.success`).
+#[pyfunction]
+#[pyo3(signature = (task, seed, image_size=128))]
+pub fn run_expert(py: Python<'_>, task: &str, seed: u64, image_size: u32) -> PyResult<PyEpisode> {
+    let cfg = config(image_size, None, None)?;
+    let inner = py
+        .detach(|| {
+            let mut env = taxsim::Env::new(task, cfg)?;
+            taxsim::run_expert(&mut env, seed)
+        })
+        .map_err(sim_err)?;
+    Ok(PyEpisode { inner })
+}
+
+/// Writes `episodes` successful expert demos of `task` to `out_dir` (seeds from `seed` on; a
+/// failed seed is skipped and the next one used) and returns their paths.
+#[pyfunction]
+#[pyo3(signature = (task, episodes, seed, out_dir, image_size=128, jobs=0, images=true))]
+#[allow(clippy::too_many_arguments)]
+pub fn generate_demos(
+    py: Python<'_>,
+    task: &str,
+    episodes: usize,
+    seed: u64,
+    out_dir: PathBuf,
+    image_size: u32,
+    jobs: usize,
+    images: bool,
+) -> PyResult<Vec<String>> {
+    let req = DemoRequest {
+        task: task.to_owned(),
+        episodes,
+        seed,
+        out_dir,
+        config: config(image_size, None, None)?,
+        write: WriteOptions {
+            images,
+            ..WriteOptions::default()
+        },
+        shard: (0, 1),
+        jobs,
+    };
+    let report = py.detach(|| gen_demos(&req, &|_| {})).map_err(sim_err)?;
+    Ok(report
+        .written
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect())
+}

@@ -1,0 +1,22 @@
+//! The slide_block_to_target expert succeeds with RLBench's keyframe count.
+
+use taxpose_core::KeyframeParams;
+use taxsim::{run_expert, Env, EnvConfig};
+
+#[test]
+fn expert_succeeds_with_2_keyframes() {
+    let mut env = Env::new("slide_block_to_target", EnvConfig::default()).unwrap();
+    for seed in 0..3 {
+        let ep = run_expert(&mut env, seed).unwrap();
+        assert!(ep.success, "seed {seed} failed");
+        let kf = ep.keyframes(&KeyframeParams::default()).unwrap();
+        assert_eq!(kf.len(), 2, "seed {seed}: keyframes {kf:?}");
+    }
+}
+
+#[test]
+fn phase_names_match_taxpose() {
+    let env = Env::new("slide_block_to_target", EnvConfig::default()).unwrap();
+    let names: Vec<String> = env.phases().iter().map(|p| p.name.clone()).collect();
+    assert_eq!(names, ["preslide", "postslide"]);
+}

@@ -1,0 +1,194 @@
+"""Dataclass configurations for TAX-Pose training, serializable to JSON.
+
+Two presets:
+
+* ``paper``: the authors' RLBench values (reference/taxpose-facts.md 1.2-1.11): 512 points, k = 20,
+  DGCNN 64-64-128-256 with [x_j, x_i] edges, emb 512, one cross block of 4 heads with FFN 1024,
+  heads PointNet([512,256,128,64]) / PointNet([512,64,64,64,128,512]), Adam lr 1e-4 constant, batch 8,
+  1.25 M steps, SE(3) augmentation, coordinates in metres (no scaling).
+* ``cpu``: the measured fast configuration (reference/training-spike-notes.md): 256 points, k = 12,
+  DGCNN 32-32-64-128 with [x_j - x_i, x_i] edges, emb 128, 4 heads, FFN 256, batch 8, Adam lr 1e-3 with
+  cosine decay and a 30-step warm-up, grad clip 5, yaw+translation augmentation, coordinates x10.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+ARCHS = ("taxpose", "baseline")
+EDGE_MODES = ("cat", "rel")
+AUGMENTATIONS = ("none", "yaw", "se3")
+SCHEDULES = ("constant", "cosine")
+
+
+@dataclass
+class ModelConfig:
+    arch: str = "taxpose"  # "taxpose" or "baseline" (gripper-centric direct regression)
+    n_points: int = 256
+    k: int = 12
+    dgcnn_widths: tuple[int, ...] = (32, 32, 64, 128)
+    edge_mode: str = "rel"  # "cat": [x_j, x_i] (authors); "rel": [x_j - x_i, x_i]
+    emb_dims: int = 128
+    n_heads: int = 4
+    ff_dims: int = 256
+    n_blocks: int = 1
+    residual_widths: tuple[int, ...] = (64, 32)
+    weight_widths: tuple[int, ...] = (64, 64)
+    rgb_widths: tuple[int, ...] = (262, 524)  # hidden widths of the late-fusion PointNet
+    use_rgb: bool = False
+    n_phases: int = 1  # one-hot length: the task's phase count (no fixed cap)
+    coord_scale: float = 10.0  # coordinates are multiplied by this inside the model
+    softmax_temperature: float = 0.1
+    residual_on: bool = True
+    baseline_hidden: tuple[int, ...] = (256, 128)
+
+
+@dataclass
+class DataConfig:
+    n_points: int = 256
+    outlier_radius: float = 0.1
+    outlier_min_neighbors: int = 1
+    seed: int = 0
+    val_fraction: float = 0.1  # of the demos (files), at least one when there are two or more
+
+
+@dataclass
+class TrainConfig:
+    steps: int = 2000
+    batch_size: int = 8
+    lr: float = 1e-3
+    schedule: str = "cosine"
+    warmup_steps: int = 30
+    min_lr_fraction: float = 0.0
+    grad_clip: float = 5.0
+    weight_decay: float = 0.0
+    augmentation: str = "yaw"
+    action_rot_max: float = 3.141592653589793  # se3: rotation angle up to this, random axis
+    translation_max: float = 0.5  # metres, random direction, magnitude U(0, max)
+    displace_weight: float = 1.0
+    corr_weight: float = 1.0
+    consistency_weight: float = 0.1
+    # Fixed action/anchor mix. The authors' code renormalises these in place on every call, so they
+    # drift to ~(0.41, 0.59); we deliberately keep them constant.
+    action_weight: float = 0.5
+    anchor_weight: float = 0.5
+    val_every: int = 250
+    log_every: int = 10
+    checkpoint_every: int = 500
+    seed: int = 0
+
+
+@dataclass
+class Config:
+    name: str = "cpu"
+    task: str = ""
+    model: ModelConfig = field(default_factory=ModelConfig)
+    data: DataConfig = field(default_factory=DataConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
+
+    def validate(self) -> Config:
+        m, t = self.model, self.train
+        if m.arch not in ARCHS:
+            raise ValueError(f"model.arch must be one of {ARCHS}, got {m.arch!r}")
+        if m.edge_mode not in EDGE_MODES:
+            raise ValueError(f"model.edge_mode must be one of {EDGE_MODES}, got {m.edge_mode!r}")
+        if t.augmentation not in AUGMENTATIONS:
+            raise ValueError(f"train.augmentation must be one of {AUGMENTATIONS}, got {t.augmentation!r}")
+        if t.schedule not in SCHEDULES:
+            raise ValueError(f"train.schedule must be one of {SCHEDULES}, got {t.schedule!r}")
+        if m.emb_dims % m.n_heads:
+            raise ValueError("model.emb_dims must be divisible by model.n_heads")
+        if m.n_phases < 1 or m.k < 1 or m.n_points < 1:
+            raise ValueError("model.n_phases, model.k and model.n_points must be positive")
+        if self.data.n_points != m.n_points:
+            raise ValueError("data.n_points must equal model.n_points")
+        return self
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2, sort_keys=True)
+
+    def save(self, path: str | Path) -> None:
+        Path(path).write_text(self.to_json() + "\n")
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Config:
+        def build(kind: type, values: dict[str, Any]) -> Any:
+            names = {f.name: f for f in dataclasses.fields(kind)}
+            unknown = set(values) - set(names)
+            if unknown:
+                raise ValueError(f"unknown {kind.__name__} keys: {sorted(unknown)}")
+            out = {}
+            for key, val in values.items():
+                default = getattr(kind(), key)
+                out[key] = tuple(val) if isinstance(default, tuple) else val
+            return kind(**out)
+
+        d = dict(d)
+        model = build(ModelConfig, d.pop("model", {}))
+        data = build(DataConfig, d.pop("data", {}))
+        train = build(TrainConfig, d.pop("train", {}))
+        return cls(**d, model=model, data=data, train=train).validate()
+
+    @classmethod
+    def from_json(cls, text: str) -> Config:
+        return cls.from_dict(json.loads(text))
+
+    @classmethod
+    def load(cls, path: str | Path) -> Config:
+        return cls.from_json(Path(path).read_text())
+
+
+def cpu_config() -> Config:
+    """The measured fast CPU configuration (training-spike-notes.md, config (d))."""
+    return Config(name="cpu").validate()
+
+
+def paper_config() -> Config:
+    """The authors' RLBench configuration (taxpose-facts.md section 1)."""
+    emb = 512
+    model = ModelConfig(
+        n_points=512,
+        k=20,
+        dgcnn_widths=(64, 64, 128, 256),
+        edge_mode="cat",
+        emb_dims=emb,
+        n_heads=4,
+        ff_dims=1024,
+        n_blocks=1,
+        residual_widths=(256, 128, 64),
+        weight_widths=(64, 64, 64, 128, 512),
+        rgb_widths=(2 * (emb + 3), 4 * (emb + 3)),  # PointNet([515, 1030, 2060]) -> 512
+        coord_scale=1.0,
+        softmax_temperature=0.1,
+    )
+    train = TrainConfig(
+        steps=1_250_000,
+        batch_size=8,
+        lr=1e-4,
+        schedule="constant",
+        warmup_steps=0,
+        grad_clip=0.0,
+        augmentation="se3",
+        val_every=12_500,
+        log_every=100,
+        checkpoint_every=125,
+    )
+    return Config(name="paper", model=model, data=DataConfig(n_points=512), train=train).validate()
+
+
+PRESETS = {"cpu": cpu_config, "paper": paper_config}
+
+
+def get_config(name: str) -> Config:
+    """A fresh preset by name (``cpu`` or ``paper``)."""
+    try:
+        return PRESETS[name]()
+    except KeyError:
+        raise ValueError(f"unknown config {name!r}; choose from {sorted(PRESETS)}") from None

@@ -1,0 +1,312 @@
+"""Keyframe samples -> down-sampled cached arrays -> an augmented torch Dataset.
+
+A *sample dict* is what ``pytax.keyframe_samples(episode)`` returns per phase: ``phase``,
+``phase_index``, ``action_points`` (N, 3), ``action_rgb`` (N, 3) uint8, ``anchor_points``, ``anchor_rgb``,
+``T_action`` (the action pose at h), ``T_next`` (at h + 1) and ``T_star = T_next @ inv(T_action)``.
+
+Down-sampling follows the authors (taxpose-facts.md 3.2): FPS to 2N, radius outlier removal (radius
+0.1 m, at least one neighbour), FPS to N; a cloud with fewer than N points left is padded by random
+resampling with replacement. Every step is seeded per sample.
+
+Augmentation (taxpose-facts.md 1.11) draws an independent rigid T0 for the action cloud and T1 for the
+anchor cloud (rotations are about each cloud's centroid so it stays in the workspace). The target then
+becomes T_gt = T1 T* T0^-1, which maps the augmented action onto the augmented goal T1 T* x; the poses
+become T_action' = T0 T_action and T_next' = T1 T_next (so T_gt = T_next' T_action'^-1 still holds).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from taxpolicy.config import DataConfig
+
+ARRAY_KEYS = ("action_points", "action_rgb", "anchor_points", "anchor_rgb", "T_action", "T_next", "T_star")
+CACHE_VERSION = 1
+
+
+# ----------------------------------------------------------------------------- down-sampling
+
+
+def downsample_indices(
+    points: np.ndarray, n: int, seed: int = 0, radius: float = 0.1, min_neighbors: int = 1
+) -> np.ndarray:
+    """Indices (n,) of the two-stage FPS with outlier removal, padded with random repeats."""
+    import pytax
+
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    if len(points) == 0:
+        raise ValueError("cannot down-sample an empty cloud")
+    idx = np.arange(len(points))
+    if len(idx) > 2 * n:
+        idx = np.asarray(pytax.farthest_point_sample(points, 2 * n, seed=seed), dtype=np.int64)
+    if radius > 0 and len(idx) > 1:
+        keep = np.asarray(pytax.remove_outliers(points[idx], radius, min_neighbors), dtype=np.int64)
+        if len(keep) > 0:
+            idx = idx[keep]
+    if len(idx) > n:
+        idx = idx[np.asarray(pytax.farthest_point_sample(points[idx], n, seed=seed), dtype=np.int64)]
+    elif len(idx) < n:
+        rng = np.random.default_rng(seed)
+        idx = np.concatenate([idx, rng.choice(idx, n - len(idx), replace=True)])
+    return idx
+
+
+def _rgb01(rgb: Any, n: int) -> np.ndarray:
+    if rgb is None:
+        return np.zeros((n, 3), np.float32)
+    rgb = np.asarray(rgb)
+    if rgb.dtype == np.uint8:
+        return rgb.astype(np.float32) / 255.0
+    return rgb.astype(np.float32)
+
+
+def prepare_cloud(
+    points: Any, rgb: Any, n: int, seed: int = 0, radius: float = 0.1, min_neighbors: int = 1
+) -> tuple[np.ndarray, np.ndarray]:
+    """A raw (M, 3) cloud (+ optional RGB) -> (n, 3) float32 points and (n, 3) float32 RGB in [0, 1].
+    A cloud that already has exactly n points is used as is."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    colors = _rgb01(rgb, len(pts))
+    if len(pts) != n:
+        idx = downsample_indices(pts, n, seed, radius, min_neighbors)
+        pts, colors = pts[idx], colors[idx]
+    return pts.astype(np.float32), colors.astype(np.float32)
+
+
+def preprocess_samples(samples: Sequence[dict[str, Any]], cfg: DataConfig) -> dict[str, np.ndarray]:
+    """Sample dicts -> stacked arrays: points/rgb (S, N, 3) float32, poses (S, 4, 4) float64,
+    ``phase_index`` (S,) int64, ``demo`` (S,) int64 (the sample's ``demo`` key, else its position)."""
+    if not samples:
+        raise ValueError("no samples to preprocess")
+    out: dict[str, list[np.ndarray]] = {k: [] for k in ARRAY_KEYS}
+    phases, demos = [], []
+    for i, s in enumerate(samples):
+        seed = cfg.seed + i
+        for side in ("action", "anchor"):
+            pts, rgb = prepare_cloud(
+                s[f"{side}_points"],
+                s.get(f"{side}_rgb"),
+                cfg.n_points,
+                seed,
+                cfg.outlier_radius,
+                cfg.outlier_min_neighbors,
+            )
+            out[f"{side}_points"].append(pts)
+            out[f"{side}_rgb"].append(rgb)
+        t_action = np.asarray(s["T_action"], np.float64)
+        t_next = np.asarray(s["T_next"], np.float64)
+        t_star = np.asarray(s["T_star"], np.float64) if "T_star" in s else t_next @ np.linalg.inv(t_action)
+        out["T_action"].append(t_action)
+        out["T_next"].append(t_next)
+        out["T_star"].append(t_star)
+        phases.append(int(s["phase_index"]))
+        demos.append(int(s.get("demo", i)))
+    arrays = {k: np.stack(v) for k, v in out.items()}
+    arrays["phase_index"] = np.asarray(phases, np.int64)
+    arrays["demo"] = np.asarray(demos, np.int64)
+    return arrays
+
+
+# ----------------------------------------------------------------------------- demos and cache
+
+
+def demo_files(demo_dir: str | Path) -> list[Path]:
+    """The demo episodes (``*.mcap``) of a directory, sorted by name."""
+    files = sorted(Path(demo_dir).glob("*.mcap"))
+    if not files:
+        raise FileNotFoundError(f"no .mcap demos in {demo_dir}")
+    return files
+
+
+def read_demo_samples(path: str | Path) -> list[dict[str, Any]]:
+    """The keyframe sample dicts of one demo file (``pytax.read_episode`` + ``pytax.keyframe_samples``)."""
+    import pytax
+
+    episode = pytax.read_episode(str(path))
+    return list(pytax.keyframe_samples(episode))
+
+
+def cache_key(files: Sequence[Path], cfg: DataConfig) -> str:
+    """Hash of the files' paths, sizes and mtimes plus the down-sampling settings."""
+    h = hashlib.sha256()
+    h.update(f"v{CACHE_VERSION}".encode())
+    for f in files:
+        st = os.stat(f)
+        h.update(f"{Path(f).resolve()}|{st.st_size}|{st.st_mtime_ns}\n".encode())
+    settings = {k: getattr(cfg, k) for k in ("n_points", "outlier_radius", "outlier_min_neighbors", "seed")}
+    h.update(json.dumps(settings, sort_keys=True).encode())
+    return h.hexdigest()[:24]
+
+
+def load_demos(
+    demo_dir: str | Path,
+    cfg: DataConfig,
+    cache_dir: str | Path | None = None,
+    reader: Callable[[Path], list[dict[str, Any]]] | None = None,
+) -> tuple[dict[str, np.ndarray], bool]:
+    """Down-sampled arrays of every keyframe sample of every demo in ``demo_dir`` (``demo`` = file
+    index), cached under ``cache_dir`` (default ``demo_dir/.cache``). Returns (arrays, cache_hit)."""
+    files = demo_files(demo_dir)
+    cache_dir = Path(cache_dir) if cache_dir is not None else Path(demo_dir) / ".cache"
+    path = cache_dir / f"samples-{cache_key(files, cfg)}.npz"
+    if path.exists():
+        with np.load(path) as z:
+            return {k: z[k] for k in z.files}, True
+    read = reader or read_demo_samples
+    samples = []
+    for d, f in enumerate(files):
+        for s in read(f):
+            samples.append({**s, "demo": d})
+    arrays = preprocess_samples(samples, cfg)
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
+    np.savez(tmp, **arrays)
+    os.replace(tmp, path)
+    return arrays, False
+
+
+def split_by_demo(arrays: dict[str, np.ndarray], val_fraction: float) -> tuple[dict, dict]:
+    """Hold out the last demos (at least one when there are two or more) for validation."""
+    demos = np.unique(arrays["demo"])
+    n_val = 0 if len(demos) < 2 or val_fraction <= 0 else max(1, round(val_fraction * len(demos)))
+    val_demos = demos[len(demos) - n_val :]
+    is_val = np.isin(arrays["demo"], val_demos)
+    return subset(arrays, ~is_val), subset(arrays, is_val)
+
+
+def subset(arrays: dict[str, np.ndarray], mask: np.ndarray) -> dict[str, np.ndarray]:
+    return {k: v[mask] for k, v in arrays.items()}
+
+
+# ----------------------------------------------------------------------------- augmentation
+
+
+def axis_angle_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
+    axis = np.asarray(axis, np.float64)
+    axis = axis / np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+
+
+def _random_translation(rng: np.random.Generator, max_norm: float) -> np.ndarray:
+    d = rng.normal(size=3)
+    return d / np.linalg.norm(d) * rng.uniform(0.0, max_norm)
+
+
+def random_transform(
+    rng: np.random.Generator, kind: str, center: np.ndarray, rot_max: float, trans_max: float
+) -> np.ndarray:
+    """A rigid (4, 4) transform rotating about ``center`` then translating. ``kind``: ``none``,
+    ``yaw`` (uniform about world z), ``se3`` (random axis, angle U(0, rot_max))."""
+    t = np.eye(4)
+    if kind == "none":
+        return t
+    if kind == "yaw":
+        r = axis_angle_matrix(np.array([0.0, 0.0, 1.0]), rng.uniform(0.0, 2 * np.pi))
+    elif kind == "se3":
+        r = axis_angle_matrix(rng.normal(size=3), rng.uniform(0.0, rot_max))
+    else:
+        raise ValueError(f"unknown transform kind {kind!r}")
+    c = np.asarray(center, np.float64)
+    t[:3, :3] = r
+    t[:3, 3] = c - r @ c + _random_translation(rng, trans_max)
+    return t
+
+
+def transform_points(t: np.ndarray, p: np.ndarray) -> np.ndarray:
+    return (p.astype(np.float64) @ t[:3, :3].T + t[:3, 3]).astype(np.float32)
+
+
+def augment_sample(
+    sample: dict[str, np.ndarray],
+    rng: np.random.Generator,
+    augmentation: str = "se3",
+    rot_max: float = np.pi,
+    trans_max: float = 0.5,
+) -> dict[str, np.ndarray]:
+    """Apply T0 to the action cloud and T1 to the anchor cloud; update the target and poses.
+    ``augmentation``: ``none``, ``yaw`` (both yaw) or ``se3`` (action SE(3), anchor yaw)."""
+    if augmentation == "none":
+        return dict(sample, T_gt=sample["T_star"])
+    action_kind = "se3" if augmentation == "se3" else "yaw"
+    t0 = random_transform(rng, action_kind, sample["action_points"].mean(0), rot_max, trans_max)
+    t1 = random_transform(rng, "yaw", sample["anchor_points"].mean(0), rot_max, trans_max)
+    out = dict(sample)
+    out["action_points"] = transform_points(t0, sample["action_points"])
+    out["anchor_points"] = transform_points(t1, sample["anchor_points"])
+    out["T_gt"] = t1 @ sample["T_star"] @ np.linalg.inv(t0)
+    out["T_action"] = t0 @ sample["T_action"]
+    out["T_next"] = t1 @ sample["T_next"]
+    out["T0"], out["T1"] = t0, t1
+    return out
+
+
+class KeyframeDataset(torch.utils.data.Dataset):
+    """Augmented keyframe samples from ``preprocess_samples``/``load_demos`` arrays.
+
+    ``__getitem__`` is deterministic given (seed, epoch, index); ``batch(indices, generator)`` draws the
+    augmentations from a torch generator (used by the training loop). Items hold float32 tensors
+    ``action_points``, ``anchor_points``, ``action_rgb``, ``anchor_rgb``, int ``phase_index`` and float64
+    ``T_gt``, ``T_action``, ``T_next``.
+    """
+
+    def __init__(
+        self,
+        arrays: dict[str, np.ndarray],
+        augmentation: str = "none",
+        seed: int = 0,
+        rot_max: float = np.pi,
+        trans_max: float = 0.5,
+    ) -> None:
+        if augmentation not in ("none", "yaw", "se3"):
+            raise ValueError(f"unknown augmentation {augmentation!r}")
+        self.arrays, self.augmentation, self.seed = arrays, augmentation, seed
+        self.rot_max, self.trans_max = rot_max, trans_max
+        self.epoch = 0
+
+    def __len__(self) -> int:
+        return len(self.arrays["phase_index"])
+
+    def raw(self, i: int) -> dict[str, np.ndarray]:
+        return {k: v[i] for k, v in self.arrays.items()}
+
+    def item(self, i: int, rng: np.random.Generator) -> dict[str, Any]:
+        s = augment_sample(self.raw(i), rng, self.augmentation, self.rot_max, self.trans_max)
+        out: dict[str, Any] = {
+            k: torch.from_numpy(np.ascontiguousarray(s[k], np.float32))
+            for k in ("action_points", "anchor_points", "action_rgb", "anchor_rgb")
+        }
+        for k in ("T_gt", "T_action", "T_next"):
+            out[k] = torch.from_numpy(np.ascontiguousarray(s[k], np.float64))
+        out["phase_index"] = int(s["phase_index"])
+        return out
+
+    def __getitem__(self, i: int) -> dict[str, Any]:
+        return self.item(i, np.random.default_rng([self.seed, self.epoch, int(i)]))
+
+    def batch(self, indices: Sequence[int], generator: torch.Generator | None = None) -> dict[str, Any]:
+        """Collated items; augmentation randomness comes from ``generator`` when given."""
+        items = []
+        for i in indices:
+            if generator is None:
+                items.append(self[int(i)])
+            else:
+                seed = int(torch.randint(0, 2**62, (1,), generator=generator))
+                items.append(self.item(int(i), np.random.default_rng(seed)))
+        return collate(items)
+
+
+def collate(items: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k in items[0]:
+        vals = [it[k] for it in items]
+        out[k] = torch.tensor(vals) if k == "phase_index" else torch.stack(vals)
+    return out

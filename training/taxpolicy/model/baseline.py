@@ -1,0 +1,85 @@
+"""Gripper-centric baseline: a DGCNN over the scene cloud (action + anchor) plus the phase one-hot,
+regressing the next TCP pose directly (translation + 6D rotation, Zhou et al. 2019)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from taxpolicy.config import ModelConfig
+from taxpolicy.model.dgcnn import DGCNN, knn_graph
+from taxpolicy.model.heads import phase_onehot
+from taxpolicy.model.svd import make_pose
+
+
+def rotation_from_6d(d6: torch.Tensor) -> torch.Tensor:
+    """(B, 6) -> (B, 3, 3): Gram-Schmidt on the two predicted columns."""
+    a1, a2 = d6[..., :3], d6[..., 3:]
+    b1 = nn.functional.normalize(a1, dim=-1)
+    b2 = nn.functional.normalize(a2 - (b1 * a2).sum(-1, keepdim=True) * b1, dim=-1)
+    b3 = torch.cross(b1, b2, dim=-1)
+    return torch.stack([b1, b2, b3], dim=-1)
+
+
+class GripperBaseline(nn.Module):
+    """forward(scene (B, N, 3), phase one-hot (B, P)) -> predicted next TCP pose in the world frame."""
+
+    predicts = "tcp"
+
+    def __init__(self, cfg: ModelConfig) -> None:
+        super().__init__()
+        self.cfg = cfg
+        d = cfg.emb_dims
+        self.encoder = DGCNN(cfg.dgcnn_widths, d, cfg.k, cfg.edge_mode)
+        self.proj_onehot = nn.Linear(cfg.n_phases, d)
+        layers: list[nn.Module] = []
+        c_in = 2 * d
+        for h in cfg.baseline_hidden:
+            layers += [nn.Linear(c_in, h), nn.ReLU()]
+            c_in = h
+        last = nn.Linear(c_in, 9)
+        nn.init.zeros_(last.weight)
+        with torch.no_grad():
+            last.bias.copy_(torch.tensor([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]))
+        self.mlp = nn.Sequential(*layers, last)
+
+    def forward(self, scene_points: torch.Tensor, phase: torch.Tensor) -> dict[str, torch.Tensor]:
+        s = self.cfg.coord_scale
+        origin = scene_points.mean(dim=1, keepdim=True)
+        x = s * (scene_points - origin)
+        feat = self.encoder(x, knn_graph(x, self.cfg.k)).max(dim=1).values
+        out = self.mlp(torch.cat([feat, self.proj_onehot(phase.to(feat.dtype))], dim=-1))
+        t_model = out[:, :3]
+        r = rotation_from_6d(out[:, 3:]).double()
+        t_world = origin.squeeze(1).double() + t_model.double() / s
+        return {"t_model": t_model, "origin": origin, "R": r, "T_world": make_pose(r, t_world)}
+
+    @torch.no_grad()
+    def predict_tcp(
+        self,
+        action_points: Any,
+        anchor_points: Any,
+        phase_index: int,
+        n_phases: int,
+        action_rgb: Any = None,
+        anchor_rgb: Any = None,
+    ) -> np.ndarray:
+        """The predicted next TCP pose (4, 4) float64 in the world frame (not a delta)."""
+        from taxpolicy.data import prepare_cloud
+
+        if n_phases != self.cfg.n_phases:
+            raise ValueError(f"model was trained for {self.cfg.n_phases} phases, got n_phases={n_phases}")
+        xa, _ = prepare_cloud(action_points, action_rgb, self.cfg.n_points)
+        xb, _ = prepare_cloud(anchor_points, anchor_rgb, self.cfg.n_points)
+        was_training = self.training
+        self.eval()
+        try:
+            dev = next(self.parameters()).device
+            scene = torch.from_numpy(np.concatenate([xa, xb]))[None].to(dev)
+            out = self(scene, phase_onehot(torch.tensor([phase_index]), n_phases).to(dev))
+        finally:
+            self.train(was_training)
+        return out["T_world"][0].cpu().numpy().astype(np.float64)

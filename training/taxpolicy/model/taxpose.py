@@ -1,0 +1,129 @@
+"""TAX-Pose cross-pose network (``ResidualFlow_DiffEmbTransformer``, taxpose-facts.md section 1)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from taxpolicy.config import ModelConfig
+from taxpolicy.model.dgcnn import DGCNN, knn_graph
+from taxpolicy.model.frames import model_to_world
+from taxpolicy.model.heads import ResidualFlowHead, RGBFusion, phase_onehot, svd_weights
+from taxpolicy.model.svd import two_way_svd
+from taxpolicy.model.transformer import CrossTransformer
+
+
+class TaxPoseModel(nn.Module):
+    """Predicts the cross-pose T_hat that moves the action cloud to its goal relative to the anchor.
+
+    ``forward`` takes world-frame (B, N, 3) clouds and a (B, n_phases) one-hot. Internally both clouds
+    are expressed in the model frame p_m = s (p - o), o the anchor centroid and s ``coord_scale``; each
+    cloud is mean-centred again for its DGCNN. Flows, losses and the SVD live in the model frame.
+    """
+
+    def __init__(self, cfg: ModelConfig) -> None:
+        super().__init__()
+        self.cfg = cfg
+        d = cfg.emb_dims
+
+        def encoder() -> DGCNN:
+            return DGCNN(cfg.dgcnn_widths, d, cfg.k, cfg.edge_mode)
+
+        self.encoder_action, self.encoder_anchor = encoder(), encoder()
+        if cfg.use_rgb:
+            self.rgb_action = RGBFusion(d, cfg.rgb_widths)
+            self.rgb_anchor = RGBFusion(d, cfg.rgb_widths)
+        self.proj_onehot = nn.Linear(cfg.n_phases, d)
+
+        def transformer() -> CrossTransformer:
+            return CrossTransformer(d, cfg.n_heads, cfg.ff_dims, cfg.n_blocks)
+
+        self.transformer_action, self.transformer_anchor = transformer(), transformer()
+
+        def head() -> ResidualFlowHead:
+            return ResidualFlowHead(d, cfg.residual_widths, cfg.weight_widths, cfg.residual_on)
+
+        self.head_action, self.head_anchor = head(), head()
+
+    def forward(
+        self,
+        action_points: torch.Tensor,
+        anchor_points: torch.Tensor,
+        phase: torch.Tensor,
+        action_rgb: torch.Tensor | None = None,
+        anchor_rgb: torch.Tensor | None = None,
+    ) -> dict[str, torch.Tensor]:
+        cfg, s = self.cfg, self.cfg.coord_scale
+        origin = anchor_points.mean(dim=1, keepdim=True)
+        x = s * (action_points - origin)
+        y = s * (anchor_points - origin)
+        xc = x - x.mean(dim=1, keepdim=True)
+        yc = y - y.mean(dim=1, keepdim=True)
+        phi_a = self.encoder_action(xc, knn_graph(xc, cfg.k))
+        phi_b = self.encoder_anchor(yc, knn_graph(yc, cfg.k))
+        if cfg.use_rgb:
+            if action_rgb is None or anchor_rgb is None:
+                raise ValueError("this model was configured with use_rgb: pass action_rgb and anchor_rgb")
+            phi_a = self.rgb_action(phi_a, action_rgb)
+            phi_b = self.rgb_anchor(phi_b, anchor_rgb)
+        cond = self.proj_onehot(phase.to(phi_a.dtype)).unsqueeze(1)
+        phi_a, phi_b = phi_a + cond, phi_b + cond
+        ta, attn_a = self.transformer_action(phi_a, phi_b)
+        tb, attn_b = self.transformer_anchor(phi_b, phi_a)
+        phi_a, phi_b = phi_a + ta, phi_b + tb
+        flow_a, logit_a, corr_a = self.head_action(phi_a, attn_a, x, y)
+        flow_b, logit_b, corr_b = self.head_anchor(phi_b, attn_b, y, x)
+        w_a = svd_weights(logit_a, cfg.softmax_temperature)
+        w_b = svd_weights(logit_b, cfg.softmax_temperature)
+        t_model = two_way_svd(x, flow_a, w_a, y, flow_b, w_b)
+        return {
+            "action": x,
+            "anchor": y,
+            "flow_action": flow_a,
+            "flow_anchor": flow_b,
+            "corr_flow_action": corr_a,
+            "corr_flow_anchor": corr_b,
+            "weights_action": w_a,
+            "weights_anchor": w_b,
+            "T_model": t_model,
+            "T_world": model_to_world(t_model, origin, s),
+            "origin": origin,
+        }
+
+    @torch.no_grad()
+    def predict(
+        self,
+        action_points: Any,
+        anchor_points: Any,
+        phase_index: int,
+        n_phases: int,
+        action_rgb: Any = None,
+        anchor_rgb: Any = None,
+    ) -> np.ndarray:
+        """T_hat (4, 4) float64: the world-frame transform to apply to the action cloud (and to the
+        current TCP pose: T_next = T_hat @ T_action). Raw world-frame clouds of any size are
+        down-sampled to ``n_points`` with the training pipeline (seed 0); RGB is uint8 or [0, 1]."""
+        from taxpolicy.data import prepare_cloud
+
+        if n_phases != self.cfg.n_phases:
+            raise ValueError(f"model was trained for {self.cfg.n_phases} phases, got n_phases={n_phases}")
+        n = self.cfg.n_points
+        xa, ca = prepare_cloud(action_points, action_rgb, n)
+        xb, cb = prepare_cloud(anchor_points, anchor_rgb, n)
+        was_training = self.training
+        self.eval()
+        try:
+            dev = next(self.parameters()).device
+            out = self(
+                torch.from_numpy(xa)[None].to(dev),
+                torch.from_numpy(xb)[None].to(dev),
+                phase_onehot(torch.tensor([phase_index]), n_phases).to(dev),
+                torch.from_numpy(ca)[None].to(dev) if self.cfg.use_rgb else None,
+                torch.from_numpy(cb)[None].to(dev) if self.cfg.use_rgb else None,
+            )
+        finally:
+            self.train(was_training)
+        return out["T_world"][0].cpu().numpy().astype(np.float64)

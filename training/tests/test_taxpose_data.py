@@ -1,0 +1,94 @@
+import os
+
+import numpy as np
+import pytest
+import torch
+
+from taxpolicy.config import DataConfig
+from taxpolicy.data import (
+    KeyframeDataset,
+    augment_sample,
+    downsample_indices,
+    load_demos,
+    preprocess_samples,
+    split_by_demo,
+    transform_points,
+)
+from taxpolicy.synthetic import synthetic_samples
+
+
+def test_two_stage_sampling_sizes_and_padding():
+    rng = np.random.default_rng(0)
+    cloud = rng.uniform(0, 0.3, (1000, 3))
+    cloud[:5] += 5.0  # isolated outliers, far from everything
+    idx = downsample_indices(cloud, 64, seed=1)
+    assert idx.shape == (64,) and len(np.unique(idx)) == 64
+    assert not np.isin(np.arange(5), idx).any()  # removed by the outlier stage
+    np.testing.assert_array_equal(idx, downsample_indices(cloud, 64, seed=1))  # seeded
+    small = rng.uniform(0, 0.05, (20, 3))
+    pad = downsample_indices(small, 64, seed=2)
+    assert pad.shape == (64,) and set(pad.tolist()) == set(range(20))  # all kept, padded by repeats
+
+
+def test_preprocess_shapes():
+    cfg = DataConfig(n_points=32)
+    arr = preprocess_samples(synthetic_samples(2, seed=1), cfg)
+    assert arr["action_points"].shape == (4, 32, 3) and arr["anchor_rgb"].shape == (4, 32, 3)
+    assert arr["action_rgb"].max() <= 1.0 and arr["T_star"].shape == (4, 4, 4)
+    assert arr["phase_index"].tolist() == [0, 1, 0, 1] and arr["demo"].tolist() == [0, 0, 1, 1]
+    train, val = split_by_demo(arr, 0.5)
+    assert train["demo"].tolist() == [0, 0] and val["demo"].tolist() == [1, 1]
+
+
+def test_cache_hit_on_second_load(tmp_path):
+    demos = tmp_path / "demos"
+    demos.mkdir()
+    for i in range(2):
+        (demos / f"ep{i}.mcap").write_bytes(b"x" * (i + 1))
+    calls = []
+
+    def reader(path):
+        calls.append(path)
+        return synthetic_samples(1, seed=len(calls))
+
+    cfg = DataConfig(n_points=32)
+    a, hit = load_demos(demos, cfg, tmp_path / "cache", reader=reader)
+    assert not hit and len(calls) == 2 and a["demo"].tolist() == [0, 0, 1, 1]
+    b, hit = load_demos(demos, cfg, tmp_path / "cache", reader=reader)
+    assert hit and len(calls) == 2
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k])
+    # other settings or a modified file miss the cache
+    _, hit = load_demos(demos, DataConfig(n_points=16), tmp_path / "cache", reader=reader)
+    assert not hit
+    os.utime(demos / "ep0.mcap", ns=(1, 1))
+    _, hit = load_demos(demos, cfg, tmp_path / "cache", reader=reader)
+    assert not hit and len(calls) == 6
+
+
+@pytest.mark.parametrize("kind", ["yaw", "se3"])
+def test_augmentation_keeps_target_consistent(kind):
+    arr = preprocess_samples(synthetic_samples(1, seed=2), DataConfig(n_points=64))
+    raw = {k: v[1] for k, v in arr.items()}
+    goal = transform_points(raw["T_star"], raw["action_points"])
+    rng = np.random.default_rng(4)
+    aug = augment_sample(raw, rng, kind)
+    assert not np.allclose(aug["action_points"], raw["action_points"], atol=1e-3)
+    # the target maps the augmented action onto the augmented goal (the goal moves with the anchor)
+    np.testing.assert_allclose(
+        transform_points(aug["T_gt"], aug["action_points"]), transform_points(aug["T1"], goal), atol=1e-5
+    )
+    np.testing.assert_allclose(aug["T_gt"] @ aug["T_action"], aug["T_next"], atol=1e-9)
+    if kind == "yaw":  # yaw keeps the z axis
+        np.testing.assert_allclose(aug["T0"][:3, 2], [0, 0, 1], atol=1e-12)
+
+
+def test_dataset_batches_are_deterministic():
+    arr = preprocess_samples(synthetic_samples(1, seed=3), DataConfig(n_points=32))
+    ds = KeyframeDataset(arr, "se3", seed=0)
+    a = ds.batch([0, 1, 1], torch.Generator().manual_seed(5))
+    b = ds.batch([0, 1, 1], torch.Generator().manual_seed(5))
+    torch.testing.assert_close(a["action_points"], b["action_points"])
+    assert not torch.allclose(a["action_points"][1], a["action_points"][2])  # fresh draw per item
+    assert a["phase_index"].tolist() == [0, 1, 1] and a["T_gt"].dtype == torch.float64
+    torch.testing.assert_close(ds[1]["anchor_points"], ds[1]["anchor_points"])

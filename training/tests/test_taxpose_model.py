@@ -1,0 +1,98 @@
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+from _taxpose_tiny import tiny_config
+
+from taxpolicy.model import GripperBaseline, TaxPoseModel, build_model, load_checkpoint
+from taxpolicy.model.heads import phase_onehot
+from taxpolicy.synthetic import synthetic_samples
+from taxpolicy.train import evaluate, train
+
+
+def _is_rigid(t):
+    return (
+        t.shape == (4, 4)
+        and np.allclose(t[:3, :3] @ t[:3, :3].T, np.eye(3), atol=1e-6)
+        and np.isclose(np.linalg.det(t[:3, :3]), 1.0)
+    )
+
+
+def test_overfits_four_samples(tmp_path):
+    """4 synthetic samples (2 demos x 2 phases), no augmentation: < 2 mm and < 1 deg on the next TCP."""
+    torch.set_num_threads(1)
+    cfg = tiny_config(n_points=64, steps=500, lr=2e-3)
+    samples = synthetic_samples(2, seed=0)
+    result = train(cfg, samples, None, tmp_path, progress=False)
+    err = evaluate(result.model, result_arrays(cfg, samples))
+    assert err["trans_mm"] < 2.0, err
+    assert err["rot_deg"] < 1.0, err
+
+
+def result_arrays(cfg, samples):
+    from taxpolicy.data import preprocess_samples
+
+    return preprocess_samples(samples, cfg.data)
+
+
+def test_phase_count_is_not_capped():
+    cfg = tiny_config()
+    cfg.model.n_phases = 7
+    model = TaxPoseModel(cfg.model).eval()
+    x = torch.rand(2, 64, 3)
+    out = model(x, x + 0.5, phase_onehot(torch.tensor([6, 0]), 7))
+    assert out["T_world"].shape == (2, 4, 4) and model.proj_onehot.in_features == 7
+    with pytest.raises(ValueError):
+        phase_onehot(torch.tensor([7]), 7)
+
+
+def test_rgb_late_fusion_uses_colour():
+    cfg = tiny_config()
+    cfg.model.use_rgb = True
+    torch.manual_seed(0)
+    model = TaxPoseModel(cfg.model).eval()
+    x, y = torch.rand(1, 64, 3), torch.rand(1, 64, 3) + 0.3
+    ph = phase_onehot(torch.tensor([0]), 2)
+    a = model(x, y, ph, torch.zeros(1, 64, 3), torch.zeros(1, 64, 3))["flow_action"]
+    b = model(x, y, ph, torch.ones(1, 64, 3), torch.zeros(1, 64, 3))["flow_action"]
+    assert not torch.allclose(a, b)
+    with pytest.raises(ValueError):
+        model(x, y, ph)
+
+
+def test_checkpoint_and_predict_on_raw_clouds(tmp_path):
+    cfg = tiny_config(steps=2)
+    samples = synthetic_samples(1, seed=4)
+    result = train(cfg, samples, samples, tmp_path, progress=False)
+    model = load_checkpoint(tmp_path / "checkpoint.pt")
+    assert isinstance(model, TaxPoseModel) and model.config.to_dict() == result.config.to_dict()
+    s = samples[1]
+    t_hat = model.predict(s["action_points"], s["anchor_points"], 1, 2)  # raw clouds, 300/600 points
+    assert t_hat.dtype == np.float64 and _is_rigid(t_hat)
+    t_same = result.model.predict(s["action_points"], s["anchor_points"], 1, 2)
+    np.testing.assert_allclose(t_hat, t_same, atol=1e-9)
+    with pytest.raises(ValueError):
+        model.predict(s["action_points"], s["anchor_points"], 0, 3)
+    assert (tmp_path / "config.json").exists() and (tmp_path / "metrics.csv").read_text().count("\n") >= 2
+
+
+def test_baseline_trains_and_predicts_a_pose(tmp_path):
+    cfg = tiny_config(steps=3)
+    cfg = dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, arch="baseline"))
+    samples = synthetic_samples(1, seed=5)
+    train(cfg, samples, samples, tmp_path, progress=False)
+    model = load_checkpoint(tmp_path)
+    assert isinstance(model, GripperBaseline)
+    s = samples[0]
+    assert _is_rigid(model.predict_tcp(s["action_points"], s["anchor_points"], 0, 2))
+
+
+def test_paper_model_builds_with_authors_sizes():
+    from taxpolicy.config import get_config
+
+    cfg = get_config("paper").model
+    model = build_model(cfg)
+    n = sum(p.numel() for p in model.parameters())
+    assert 10e6 < n < 13e6  # taxpose-facts.md 1.10: about 11.7 M without RGB
+    assert model.encoder_action.k == 20 and model.encoder_action.edge_mode == "cat"
