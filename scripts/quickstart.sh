@@ -4,6 +4,6 @@
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$REPO_ROOT"
 setup_all
-log "running the main job: taxpolicy geometry-demo $*"
-taxpolicy geometry-demo "$@"
+log "running the main job: taxpolicy quickstart $*"
+taxpolicy quickstart "$@"
 log "the venv is $VENV; activate it with: source $TAXPOLICY_CACHE/venv/bin/activate"

@@ -164,17 +164,20 @@ pub fn render(
                     Vector3::new((u as f64 + 0.5 - cx) / fx, (v as f64 + 0.5 - cy) / fy, 1.0);
                 let dir = rot * d_cam;
                 let ray = Ray::new(origin, to_vec(&dir));
+                // The callback keeps the normal of the nearest hit so far: one shape test per
+                // candidate leaf instead of a second cast for the winner.
+                let normal = std::cell::Cell::new(rapier3d::math::Vector::Z);
                 let hit = bvh.cast_ray(&ray, far, |leaf, best| {
                     let it = &snapshot.items[leaf as usize];
-                    it.shape.cast_ray(&it.pose, &ray, best, true)
+                    let i = it
+                        .shape
+                        .cast_ray_and_get_normal(&it.pose, &ray, best, true)?;
+                    normal.set(i.normal);
+                    Some(i.time_of_impact)
                 });
                 if let Some((leaf, toi)) = hit {
                     let it = &snapshot.items[leaf as usize];
-                    let n = it
-                        .shape
-                        .cast_ray_and_get_normal(&it.pose, &ray, toi * 1.0001 + 1e-6, true)
-                        .map(|i| to_na(i.normal))
-                        .unwrap_or_else(Vector3::z);
+                    let n = to_na(normal.get());
                     let n = if n.dot(&dir) > 0.0 { -n } else { n };
                     let shade = 0.3 + 0.7 * n.dot(&light).max(0.0);
                     let c = labels.color(it.label);

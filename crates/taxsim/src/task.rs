@@ -43,8 +43,8 @@ pub trait Task: Send + Sync {
     fn after_step(&self, _sim: &mut Sim) {}
 }
 
-/// A TCP pose pointing straight down (approach = world -z) with the fingers opening along the
-/// direction `yaw` in the table plane.
+/// A TCP pose pointing straight down (approach = world -z) with the TCP x axis along the
+/// direction `yaw` in the table plane; the fingers open along (sin yaw, -cos yaw).
 pub fn top_down(p: Vector3<f64>, yaw: f64) -> Isometry3<f64> {
     let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
     let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw);

@@ -10,19 +10,46 @@ fn taxsim() -> Command {
 fn demos_info_and_replay_match() {
     let dir = std::env::temp_dir().join(format!("taxsim-cli-{}", std::process::id()));
     let out = taxsim()
-        .args(["demos", "--task", "push_button", "--episodes", "2", "--seed", "3", "--image-size", "32", "--jobs", "1"])
+        .args([
+            "demos",
+            "--task",
+            "push_button",
+            "--episodes",
+            "2",
+            "--seed",
+            "3",
+            "--image-size",
+            "32",
+            "--jobs",
+            "1",
+        ])
         .arg("--out")
         .arg(&dir)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("wrote 2 demos"), "{stdout}");
     let file = dir.join("push_button_seed000003.mcap");
     let info = taxsim().arg("info").arg(&file).output().unwrap();
     let text = String::from_utf8_lossy(&info.stdout);
-    assert!(info.status.success() && text.contains("task push_button") && text.contains("foxglove.PointCloud"), "{text}");
-    let replay = taxsim().arg("replay").arg(&file).arg("--export-png").arg(dir.join("png")).output().unwrap();
+    assert!(
+        info.status.success()
+            && text.contains("task push_button")
+            && text.contains("foxglove.PointCloud"),
+        "{text}"
+    );
+    let replay = taxsim()
+        .arg("replay")
+        .arg(&file)
+        .arg("--export-png")
+        .arg(dir.join("png"))
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&replay.stdout);
     assert!(replay.status.success(), "{text}");
     assert!(text.contains("max joint divergence 0.000e0"), "{text}");
@@ -33,7 +60,13 @@ fn demos_info_and_replay_match() {
     let cut = dir.join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
     let junk = dir.join("junk.mcap");
-    std::fs::write(&junk, (0..4096u32).map(|i| (i.wrapping_mul(2654435761) >> 13) as u8).collect::<Vec<_>>()).unwrap();
+    std::fs::write(
+        &junk,
+        (0..4096u32)
+            .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
+            .collect::<Vec<_>>(),
+    )
+    .unwrap();
     for bad in [&cut, &junk] {
         for cmd in ["info", "replay"] {
             let out = taxsim().arg(cmd).arg(bad).output().unwrap();
@@ -47,10 +80,32 @@ fn demos_info_and_replay_match() {
 
 #[test]
 fn bad_arguments_fail_cleanly() {
-    let out = taxsim().args(["demos", "--task", "nope", "--out", "/tmp/x", "--episodes", "1"]).output().unwrap();
+    let out = taxsim()
+        .args([
+            "demos",
+            "--task",
+            "nope",
+            "--out",
+            "/tmp/x",
+            "--episodes",
+            "1",
+        ])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown task"));
-    let out = taxsim().args(["demos", "--task", "reach_target", "--out", "/tmp/x", "--shard", "3/2"]).output().unwrap();
+    let out = taxsim()
+        .args([
+            "demos",
+            "--task",
+            "reach_target",
+            "--out",
+            "/tmp/x",
+            "--shard",
+            "3/2",
+        ])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let out = taxsim().arg("--help").output().unwrap();
     assert!(out.status.success() && String::from_utf8_lossy(&out.stdout).contains("replay"));

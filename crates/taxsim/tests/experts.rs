@@ -49,7 +49,10 @@ fn same_seed_gives_bit_identical_frames() {
     let eb = run_expert(&mut b, 7).unwrap();
     assert_eq!(ea.frames.len(), eb.frames.len());
     for (fa, fb) in ea.frames.iter().zip(&eb.frames) {
-        assert_eq!(fa.joint_positions.map(f64::to_bits), fb.joint_positions.map(f64::to_bits));
+        assert_eq!(
+            fa.joint_positions.map(f64::to_bits),
+            fb.joint_positions.map(f64::to_bits)
+        );
         assert_eq!(fa.object_poses, fb.object_poses);
         assert_eq!(fa.observation, fb.observation);
     }
@@ -60,5 +63,8 @@ fn same_seed_gives_bit_identical_frames() {
 #[test]
 fn unknown_task_is_a_clear_error() {
     let err = Env::new("make_coffee", config()).err().unwrap().to_string();
-    assert!(err.contains("make_coffee") && err.contains("reach_target"), "{err}");
+    assert!(
+        err.contains("make_coffee") && err.contains("reach_target"),
+        "{err}"
+    );
 }

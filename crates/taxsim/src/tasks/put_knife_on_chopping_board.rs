@@ -250,50 +250,74 @@ impl Task for PutKnifeOnChoppingBoard {
             .translation
             .vector;
         let base = Vector3::new(ROBOT_BASE[0], ROBOT_BASE[1], ROBOT_BASE[2]);
+        let mut chosen = None;
+        let mut fallback = None;
         let outward = {
             let d = grasp - base;
             Vector3::new(d.x, d.y, 0.0).normalize()
         };
         let board_x = board.rotation * Vector3::x();
-        let down = -Vector3::z();
-        let mut candidates = Vec::new();
-        // Approach from the face of the handle pointing away from the robot first.
         let first = if ky.dot(&outward) >= 0.0 { 1.0 } else { -1.0 };
-        for approach_sign in [first, -first] {
-            for finger_sign in [1.0, -1.0] {
-                let z = ky * approach_sign;
-                let y = kx * finger_sign;
-                let x = y.cross(&z);
-                let hold = frame(x, y, z);
-                // On the board the hand points down and the knife lies along the board's x:
-                // RLBench's wp3 with the blade towards +x, or its mirror images (the blade
-                // towards -x, or the other half of the board).
-                let blade_in_hand = hold.inverse() * -kz;
-                for (blade, dy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
-                    let d = board_x * blade * blade_in_hand.x.signum();
-                    let r3 = frame(d, down.cross(&d), down);
-                    let at = (board
-                        * Isometry3::translation(-blade * PLACE[0].abs(), dy * PLACE[1], PLACE[2]))
-                    .translation
-                    .vector;
-                    candidates.push([
-                        pose(grasp + PRE_GRASP * kz, hold),
-                        pose(grasp, hold),
-                        pose(grasp + LIFT * kz, hold),
-                        pose(at, r3),
-                    ]);
+        // RLBench's horizontal approach first; where no horizontal grasp is reachable, the
+        // approach tilts downwards about the finger axis (it stays across the handle).
+        for alpha in [0.0f64, 0.45, 0.9] {
+            let mut candidates = Vec::new();
+            for approach_sign in [first, -first] {
+                for finger_sign in [1.0, -1.0] {
+                    let z = ky * approach_sign * alpha.cos() - kz * alpha.sin();
+                    let y = kx * finger_sign;
+                    let hold = frame(y.cross(&z), y, z);
+                    let knife_in_hand = hold.inverse() * knife.rotation;
+                    // On the board the knife is held on edge along the board's x (it then
+                    // tips onto its side): RLBench's wp3 with the blade towards +x, or its
+                    // mirror images (the blade towards -x, or the other half of the board);
+                    // the hand points down as far as the grasp allows.
+                    for (blade, dy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                        let kz3 = -board_x * blade;
+                        let r3 = [1.0, -1.0]
+                            .map(|up: f64| {
+                                let ky3 = Vector3::z() * up;
+                                frame(ky3.cross(&kz3), ky3, kz3) * knife_in_hand.inverse()
+                            })
+                            .into_iter()
+                            .max_by(|a, b| {
+                                let down = |r: &UnitQuaternion<f64>| -(r * Vector3::z()).z;
+                                down(a).total_cmp(&down(b))
+                            })
+                            .unwrap_or(hold);
+                        let at = (board
+                            * Isometry3::translation(
+                                -blade * PLACE[0].abs(),
+                                dy * PLACE[1],
+                                PLACE[2],
+                            ))
+                        .translation
+                        .vector;
+                        candidates.push([
+                            pose(grasp + PRE_GRASP * kz, hold),
+                            pose(grasp, hold),
+                            pose(grasp + LIFT * kz, hold),
+                            pose(at, r3),
+                        ]);
+                    }
                 }
             }
+            // The candidate whose hand clears the knife block on the board and whose motions
+            // stay clear of the joint limits, with the least joint travel.
+            let best = candidates
+                .iter()
+                .filter(|p| hand_clear(sim, &p[3]))
+                .filter_map(|p| joint_travel(sim, &p[..]).map(|t| (t, *p)))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some((_, p)) = best {
+                chosen = Some(p);
+                break;
+            }
+            fallback.get_or_insert(candidates[0]);
         }
-        // The candidate whose hand clears the knife block on the board and whose motions stay
-        // clear of the joint limits, with the least joint travel.
-        let chosen = candidates
-            .iter()
-            .filter(|p| hand_clear(sim, &p[3]))
-            .filter_map(|p| joint_travel(sim, &p[..]).map(|t| (t, p)))
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-            .map(|(_, p)| p)
-            .unwrap_or(&candidates[0]);
+        let chosen = chosen
+            .or(fallback)
+            .ok_or_else(|| crate::error::SimError::Scene("no knife grasp candidates".into()))?;
         let flags = [(true, false), (false, false), (false, true), (true, false)];
         Ok(chosen
             .iter()

@@ -4,8 +4,9 @@
 //! The umbrella is one compound body (a foot cap, the folded canopy, the shaft and a straight
 //! 7 cm handle bar on top, AABB 0.07 x 0.042 x 0.247) standing on the floor of a hollow stand
 //! (floor plus four walls, 0.105 x 0.105 x 0.203). wp2 is straight above the handle (RLBench:
-//! a root-fixed point 0.482 high); the task root is sampled within +-12 cm (x) / +-20 cm (y) of
-//! the workspace centre.
+//! a root-fixed point 0.482 high). The task root is sampled with x in [0.16, 0.28] (centred
+//! 3 cm nearer the robot than the workspace centre) and y within +-0.15 m, so that the high wp2
+//! stays within reach.
 
 use nalgebra::{Isometry3, Vector3};
 use rand_chacha::ChaCha8Rng;
@@ -102,12 +103,15 @@ impl Task for TakeUmbrellaOutOfUmbrellaStand {
     }
 
     fn build_scene(&self, rng: &mut ChaCha8Rng) -> SimResult<SceneSpec> {
-        let root = sample_root(
-            rng,
-            0.12,
-            0.20,
-            (-std::f64::consts::PI, std::f64::consts::PI),
-        );
+        // x in [0.16, 0.28], y within +-0.15: wp2, 0.48 m above the table, is out of reach
+        // further out.
+        let root = Isometry3::translation(-0.03, 0.0, 0.0)
+            * sample_root(
+                rng,
+                0.06,
+                0.15,
+                (-std::f64::consts::PI, std::f64::consts::PI),
+            );
         let stand_pose = root * planar(STAND_XY.0, STAND_XY.1, 0.0, 0.0);
         let stand = ObjectSpec::new(
             "stand",
