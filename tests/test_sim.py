@@ -49,7 +49,9 @@ def test_fk_matches_the_urdf_chain_in_numpy():
     for _ in range(20):
         q = rng.uniform(lim[:, 0], lim[:, 1])
         np.testing.assert_allclose(panda.fk(q), numpy_fk(q), atol=1e-12)
-    np.testing.assert_allclose(panda.fk_link(np.zeros(7), "panda_hand_tcp"), numpy_fk(np.zeros(7)), atol=1e-12)
+    np.testing.assert_allclose(
+        panda.fk_link(np.zeros(7), "panda_hand_tcp"), numpy_fk(np.zeros(7)), atol=1e-12
+    )
 
 
 def test_ik_round_trip_and_unreachable():
@@ -103,7 +105,9 @@ def test_env_reset_and_step_are_deterministic_per_seed():
 def test_expert_env_observation_and_labels():
     env = pytax.Env("pick_and_lift", image_size=48, images=True)
     obs, info = env.reset(seed=2)
-    assert obs["points"].dtype == np.float32 and obs["rgb"].dtype == np.uint8 and obs["labels"].dtype == np.int32
+    assert (
+        obs["points"].dtype == np.float32 and obs["rgb"].dtype == np.uint8 and obs["labels"].dtype == np.int32
+    )
     assert set(obs["images"]) == {"front", "left_shoulder", "right_shoulder", "overhead", "wrist"}
     assert obs["images"]["front"]["depth"].shape == (48, 48)
     names = env.label_names

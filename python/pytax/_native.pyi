@@ -169,7 +169,13 @@ class Env:
         cameras: list[str] | None = None,
         images: bool = False,
         action_repeats: int | None = None,
-    ) -> None: ...
+        planner_perturbation_tries: int | None = None,
+        planner_z_offset: float | None = None,
+    ) -> None:
+        """action_repeats: extra executions while the TCP misses by > 5 mm / 1 deg (default 10);
+        planner_perturbation_tries: goal perturbations after a planning failure (default 10);
+        planner_z_offset: post-grasp waypoint height above the goal in m (default 0.1); 0
+        disables either heuristic."""
     def reset(self, seed: int | None = None) -> tuple[dict, dict]:
         """Builds the scene of `seed`; returns (obs, info)."""
     def step(self, action: dict) -> tuple[dict, float, bool, bool, dict]:

@@ -3,7 +3,7 @@
 from taxpolicy.config import Config, DataConfig, ModelConfig, TrainConfig
 
 
-def tiny_config(n_points=64, steps=10, **train_kw):
+def tiny_config(n_points=64, steps=10, n_phases=2, **train_kw):
     train = dict(
         steps=steps,
         batch_size=4,
@@ -24,7 +24,7 @@ def tiny_config(n_points=64, steps=10, **train_kw):
         residual_widths=(64, 32),
         weight_widths=(64, 32),
         rgb_widths=(32,),
-        n_phases=2,
+        n_phases=n_phases,
     )
     return Config(
         name="tiny", model=model, data=DataConfig(n_points=n_points), train=TrainConfig(**train)

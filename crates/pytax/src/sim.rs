@@ -46,6 +46,15 @@ fn config(
     if let Some(r) = action_repeats {
         c.action_repeats = r;
     }
+    if let Some(n) = perturbation_tries {
+        c.plan.max_perturbation_tries = n;
+    }
+    if let Some(z) = z_offset {
+        if !z.is_finite() || z < 0.0 {
+            return Err(PyValueError::new_err(format!("planner_z_offset must be >= 0, got {z}")));
+        }
+        c.plan.post_grasp_z_offset = (z > 0.0).then_some(z);
+    }
     Ok(c)
 }
 

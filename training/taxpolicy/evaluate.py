@@ -1,0 +1,307 @@
+"""Policy evaluation and the ``taxpolicy eval`` sub-command.
+
+Seeds. Demonstrations use scene seeds in ``[0, 1_000_000)`` (``taxpolicy bench``/``quickstart``
+generate demos from seed S, S+1, ...); evaluation episode i with ``--seed S`` uses scene seed
+``1_000_000 + S + i``, so evaluation scenes never overlap demonstrations.
+
+``results.json`` holds: task, checkpoint, episodes, successes, success_rate, ci95 (95% Wilson
+interval [low, high]), seed, seeds [first, last], policy (the PolicyConfig), per_phase_failures
+({phase: {reason: rollouts ending there for that reason}}), attempt_failures ({phase: {reason:
+failed attempts}}, including those a retry recovered from), mean_attempts per phase and the per-episode
+records. It holds no timings, so the same command writes the same file. ``--log-dir`` writes one MCAP
+log per rollout (``episode_<seed>.mcap``, the demo format: ``taxsim info``/``taxsim replay``/Foxglove).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing
+import os
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+from taxpolicy.policy import (
+    REASONS,
+    ModelPredictor,
+    PolicyConfig,
+    Predictor,
+    RolloutResult,
+    TaxPolicy,
+    auxiliary_from_episode,
+    make_env,
+)
+
+DEMO_SEED_END = 1_000_000
+EVAL_SEED_BASE = 1_000_000
+
+
+def eval_seeds(episodes: int, seed: int = 0) -> list[int]:
+    """Scene seeds of an evaluation: ``1_000_000 + seed + i``."""
+    if seed < 0:
+        raise ValueError("the evaluation seed must be >= 0")
+    return [EVAL_SEED_BASE + seed + i for i in range(episodes)]
+
+
+def wilson_ci(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95% Wilson score interval of a binomial proportion."""
+    if n <= 0:
+        return (0.0, 1.0)
+    p = successes / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def summarize(
+    task: str,
+    results: Sequence[RolloutResult],
+    phases: Sequence[dict],
+    config: PolicyConfig,
+    seed: int,
+    checkpoint: str | None = None,
+) -> dict[str, Any]:
+    names = [p["name"] for p in phases]
+    per_phase = {n: dict.fromkeys(REASONS, 0) for n in names}
+    attempts = {n: dict.fromkeys(REASONS, 0) for n in names}
+    for r in results:
+        if not r.success and r.failure_phase is not None:
+            per_phase[names[r.failure_phase]][r.failure_reason] += 1
+        for f in r.attempt_failures:
+            attempts[names[f["phase"]]][f["reason"]] += 1
+    n = len(results)
+    k = sum(r.success for r in results)
+    lo, hi = wilson_ci(k, n)
+    mean_attempts = {}
+    for i, name in enumerate(names):
+        tried = [r.attempts[i] for r in results if len(r.attempts) > i]
+        mean_attempts[name] = round(sum(tried) / len(tried), 4) if tried else 0.0
+    return {
+        "task": task,
+        "checkpoint": checkpoint,
+        "episodes": n,
+        "successes": k,
+        "success_rate": k / n if n else 0.0,
+        "ci95": [lo, hi],
+        "seed": seed,
+        "seeds": [results[0].seed, results[-1].seed] if results else [],
+        "policy": config.to_dict(),
+        "phases": names,
+        "per_phase_failures": per_phase,
+        "attempt_failures": attempts,
+        "mean_attempts": mean_attempts,
+        "records": [
+            {
+                "seed": r.seed,
+                "success": r.success,
+                "phases_completed": r.phases_completed,
+                "failure_phase": r.failure_phase_name,
+                "failure_reason": r.failure_reason,
+                "failure_detail": r.failure_detail,
+                "attempts": r.attempts,
+                "steps": r.steps,
+            }
+            for r in results
+        ],
+    }
+
+
+def run_rollouts(
+    task: str,
+    predictor: Predictor,
+    seeds: Sequence[int],
+    config: PolicyConfig,
+    auxiliary: Sequence[tuple[bool, bool]] | None = None,
+    log_dir: str | Path | None = None,
+    env_factory: Callable | None = None,
+) -> tuple[list[RolloutResult], list[dict]]:
+    """Roll the policy out on each seed in one Env; returns the results and the task's phases."""
+    env = make_env(task, config, env_factory=env_factory)
+    policy = TaxPolicy(predictor, config, auxiliary)
+    out = []
+    for s in seeds:
+        r = policy.rollout(env, s)
+        out.append(r)
+        if log_dir is not None:
+            Path(log_dir).mkdir(parents=True, exist_ok=True)
+            env.episode(images=True).write(str(Path(log_dir) / f"episode_{s}.mcap"))
+    return out, list(env.phases)
+
+
+_WORKER: dict[str, Any] = {}
+
+
+def _worker_init(checkpoint: str) -> None:
+    import torch
+
+    from taxpolicy.model import load_checkpoint
+
+    torch.set_num_threads(1)
+    _WORKER["predictor"] = ModelPredictor(load_checkpoint(checkpoint))
+
+
+def _worker_run(task: str, seeds: list[int], config: dict, auxiliary: Any, log_dir: str | None) -> list[dict]:
+    results, _ = run_rollouts(
+        task, _WORKER["predictor"], seeds, PolicyConfig.from_dict(config), auxiliary, log_dir
+    )
+    return [r.to_dict() for r in results]
+
+
+def load_policy_config(checkpoint: str | Path) -> PolicyConfig:
+    """``policy.json`` of a run directory (written by bench/quickstart) or the defaults."""
+    p = Path(checkpoint)
+    run_dir = p if p.is_dir() else p.parent
+    f = run_dir / "policy.json"
+    return PolicyConfig.from_dict(json.loads(f.read_text())) if f.exists() else PolicyConfig()
+
+
+def auxiliary_from_demos(demo_dir: str | Path | None) -> list[tuple[bool, bool]] | None:
+    """The open-loop auxiliary of the first demo of ``demo_dir`` (None: use the task's phase table)."""
+    if demo_dir is None:
+        return None
+    import pytax
+    from taxpolicy.data import demo_files
+
+    return auxiliary_from_episode(pytax.read_episode(str(demo_files(demo_dir)[0])))
+
+
+def evaluate_checkpoint(
+    task: str,
+    checkpoint: str | Path,
+    episodes: int,
+    seed: int = 0,
+    config: PolicyConfig | None = None,
+    jobs: int = 1,
+    log_dir: str | Path | None = None,
+    demos: str | Path | None = None,
+) -> tuple[dict[str, Any], dict[str, float]]:
+    """Evaluate a checkpoint; returns (results dict, timing dict). ``jobs`` > 1 splits the seeds over
+    worker processes (one torch thread each); the results do not depend on ``jobs``."""
+    from taxpolicy.model import load_checkpoint
+
+    config = config or load_policy_config(checkpoint)
+    seeds = eval_seeds(episodes, seed)
+    aux = auxiliary_from_demos(demos)
+    t0 = time.perf_counter()
+    log = str(log_dir) if log_dir is not None else None
+    jobs = max(1, min(jobs if jobs > 0 else (os.cpu_count() or 1), len(seeds)))
+    if jobs == 1:
+        results, phases = run_rollouts(
+            task, ModelPredictor(load_checkpoint(checkpoint)), seeds, config, aux, log
+        )
+    else:
+        chunks = [seeds[i::jobs] for i in range(jobs)]
+        # spawn, not fork: a forked child of a process that already ran torch ops can deadlock.
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(jobs, ctx, initializer=_worker_init, initargs=(str(checkpoint),)) as pool:
+            futs = [pool.submit(_worker_run, task, c, config.to_dict(), aux, log) for c in chunks]
+            results = [RolloutResult(**d) for f in futs for d in f.result()]
+        results.sort(key=lambda r: r.seed)
+        phases = list(make_env(task, config).phases)
+    wall = time.perf_counter() - t0
+    summary = summarize(task, results, phases, config, seed, str(checkpoint))
+    steps = sum(r.steps for r in results)
+    timing = {
+        "wall_s": wall,
+        "episodes_per_min": 60 * len(results) / wall if wall > 0 else 0.0,
+        "predict_ms_per_step": 1000 * sum(r.predict_s for r in results) / max(1, steps),
+    }
+    return summary, timing
+
+
+def write_json(path: str | Path, data: Any) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + f".tmp{os.getpid()}")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    os.replace(tmp, path)
+
+
+def format_summary(r: dict[str, Any]) -> str:
+    lo, hi = r["ci95"]
+    lines = [
+        f"{r['task']}: {r['successes']}/{r['episodes']} successes = {100 * r['success_rate']:.1f}% "
+        f"(95% Wilson CI {100 * lo:.1f}-{100 * hi:.1f}%)"
+    ]
+    for phase, counts in r["per_phase_failures"].items():
+        nz = {k: v for k, v in counts.items() if v}
+        if nz:
+            lines.append(f"  failed in {phase}: " + ", ".join(f"{k} {v}" for k, v in nz.items()))
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- CLI
+
+
+def add_policy_flags(p: argparse.ArgumentParser) -> None:
+    """Flags that override the run's policy.json (or the defaults)."""
+    p.add_argument("--no-repeat", action="store_true", help="turn the action repeat off (action_repeats=0)")
+    p.add_argument("--no-jitter", action="store_true", help="no 1 cm jitter on retried attempts")
+    p.add_argument("--attempts", type=int, default=None, help="attempts per phase (default 20)")
+    p.add_argument("--no-wrist", action="store_true", help="drop the wrist camera from the fused cloud")
+    p.add_argument("--gripper-only", action="store_true", help="gripper-only action cloud")
+    p.add_argument("--z-offset", type=float, default=None, help="policy post-grasp z waypoint (m, 0 off)")
+    p.add_argument("--image-size", type=int, default=None, help="camera resolution (default 128)")
+
+
+def policy_from_flags(base: PolicyConfig, args: argparse.Namespace) -> PolicyConfig:
+    c = PolicyConfig.from_dict(base.to_dict())
+    if args.no_repeat:
+        c.action_repeat = False
+    if args.no_jitter:
+        c.jitter = False
+    if args.attempts is not None:
+        c.max_attempts = args.attempts
+    if args.no_wrist:
+        c.wrist_camera = False
+    if args.gripper_only:
+        c.gripper_only = True
+    if args.z_offset is not None:
+        c.z_offset_waypoint = args.z_offset
+    if args.image_size is not None:
+        c.image_size = args.image_size
+    return c
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "eval",
+        help="evaluate a trained checkpoint on unseen scenes (success rate, Wilson CI, failures)",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--task", required=True)
+    p.add_argument("--checkpoint", required=True, help="checkpoint.pt or its run directory")
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--seed", type=int, default=0, help="episode i uses scene seed 1_000_000 + SEED + i")
+    p.add_argument("--out", required=True, help="results JSON path")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes (0: one per core)")
+    p.add_argument("--log-dir", default=None, help="write one MCAP log per rollout here")
+    p.add_argument("--demos", default=None, help="demo dir: its first demo gives the gripper/collision flags")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    add_policy_flags(p)
+    p.set_defaults(func=_cmd)
+
+
+def _cmd(args: argparse.Namespace) -> int:
+    import torch
+
+    torch.set_num_threads(max(1, args.threads))
+    config = policy_from_flags(load_policy_config(args.checkpoint), args)
+    summary, timing = evaluate_checkpoint(
+        args.task, args.checkpoint, args.episodes, args.seed, config, args.jobs, args.log_dir, args.demos
+    )
+    write_json(args.out, summary)
+    print(format_summary(summary))
+    print(
+        f"  {timing['wall_s']:.1f} s, {timing['episodes_per_min']:.1f} episodes/min, "
+        f"{timing['predict_ms_per_step']:.1f} ms prediction per step -> {args.out}"
+    )
+    if args.log_dir:
+        print(f"  rollout logs in {args.log_dir}: taxsim info / taxsim replay FILE, or open in Foxglove")
+    return 0

@@ -1,0 +1,283 @@
+"""TAX-Policy rollout (Algorithm 1 of the paper) on a ``pytax.Env``.
+
+Per phase k of the task::
+
+    P_A, P_B, T_grip <- extract(o_t)             # taxpolicy.extract, the training split rule
+    T_hat            <- f_theta(P_A, P_B, k)      # a Predictor
+    T'               <- T_hat @ T_grip            # world-frame cross-pose applied to the TCP pose
+    a_grip, gamma    <- auxiliary[k]              # gripper open/close and ignore-collisions flags,
+                                                  # replayed open loop from one demonstration
+    o_t, done        <- env.step(T', a_grip, gamma)
+
+Execution heuristics (reference/taxpose-facts.md section 4), each switchable in ``PolicyConfig``:
+
+* ``action_repeat``: the Env re-plans and re-executes while the TCP misses the target by more than
+  5 mm / 1 degree, at most ``max_repeats`` (10) extra times; off creates the Env with
+  ``action_repeats=0``.
+* ``max_attempts`` (20) prediction/motion attempts per phase; after a failed attempt the phase is
+  re-predicted from the current observation and, with ``jitter``, the target translation gets
+  N(0, ``jitter_sigma`` = 1 cm) noise per axis (the authors' ``add_random_jitter``).
+* ``z_offset_waypoint``: when the gripper holds an object and collisions are checked, first go to the
+  target raised by this much (world z), then to the target. 0 (the default) leaves it to the Env: its
+  motion planner already inserts the paper's post-grasp z-offset waypoint (0.1 m) and its own goal
+  perturbation (10 tries, 1 cm); those two planner-side heuristics are not exposed by ``pytax.Env``.
+
+No per-task hacks. Failure reasons (``REASONS``) are recorded per attempt and per rollout.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from taxpolicy.extract import label_kinds, split_observation
+
+CAMERAS = ("front", "left_shoulder", "right_shoulder", "overhead", "wrist")
+REASONS = (
+    "prediction_outside_workspace",
+    "motion_planning_failure",
+    "prediction_failure",
+    "final_phase_no_success",
+    "terminated",
+)
+
+
+@dataclass
+class PolicyConfig:
+    action_repeat: bool = True
+    max_repeats: int = 10
+    max_attempts: int = 20
+    jitter: bool = True
+    jitter_sigma: float = 0.01
+    z_offset_waypoint: float = 0.0
+    # The planner's own heuristics: goal perturbation after a planning failure (on with
+    # ``jitter``) and its post-grasp z-offset waypoint (m above the goal; 0 disables).
+    planner_z_offset: float = 0.1
+    gripper_only: bool = False
+    wrist_camera: bool = True
+    image_size: int = 128
+
+    @property
+    def cameras(self) -> list[str]:
+        return [c for c in CAMERAS if self.wrist_camera or c != "wrist"]
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> PolicyConfig:
+        names = {f.name for f in dataclasses.fields(cls)}
+        return cls(**{k: v for k, v in d.items() if k in names})
+
+
+def make_env(
+    task: str, config: PolicyConfig, images: bool = False, env_factory: Callable | None = None
+) -> Any:
+    """The ``pytax.Env`` of a policy config (action repeat and camera set applied)."""
+    if env_factory is None:
+        import pytax
+
+        env_factory = pytax.Env
+    return env_factory(
+        task,
+        image_size=config.image_size,
+        cameras=config.cameras,
+        images=images,
+        action_repeats=config.max_repeats if config.action_repeat else 0,
+        planner_perturbation_tries=None if config.jitter else 0,
+        planner_z_offset=config.planner_z_offset,
+    )
+
+
+# ----------------------------------------------------------------------------- predictors
+
+
+class Predictor(Protocol):
+    """Returns T_hat (4, 4), the world-frame transform to apply to the current TCP pose."""
+
+    n_phases: int
+    use_rgb: bool
+
+    def __call__(
+        self, clouds: dict[str, np.ndarray], phase_index: int, obs: Mapping[str, Any]
+    ) -> np.ndarray: ...
+
+
+class ModelPredictor:
+    """A trained ``TaxPoseModel`` (predicts T_hat) or ``GripperBaseline`` (predicts the next TCP pose,
+    returned as T_hat = T_next @ inv(T_grip) so both go through the same composition)."""
+
+    def __init__(self, model: Any) -> None:
+        self.model = model
+        self.n_phases = int(model.cfg.n_phases)
+        self.use_rgb = bool(getattr(model.cfg, "use_rgb", False))
+        self.is_baseline = model.cfg.arch == "baseline"
+
+    def __call__(self, clouds: dict[str, np.ndarray], phase_index: int, obs: Mapping[str, Any]) -> np.ndarray:
+        args = (clouds["action_points"], clouds["anchor_points"], phase_index, self.n_phases)
+        rgb = {"action_rgb": clouds["action_rgb"], "anchor_rgb": clouds["anchor_rgb"]}
+        if self.is_baseline:
+            tcp = self.model.predict_tcp(*args, **rgb)
+            return tcp @ np.linalg.inv(np.asarray(obs["gripper_pose"], np.float64))
+        return self.model.predict(*args, **rgb)
+
+
+class OraclePredictor:
+    """Scripted predictor: T_hat_k = T_expert_k @ inv(T_grip) with T_expert_k the expert's k-th
+    waypoint for the current scene (``env.expert_actions()`` after reset)."""
+
+    use_rgb = False
+
+    def __init__(self, n_phases: int) -> None:
+        self.n_phases = n_phases
+        self.poses: list[np.ndarray] = []
+
+    def on_reset(self, env: Any, obs: Mapping[str, Any]) -> None:
+        self.poses = [np.asarray(a["pose"], np.float64) for a in env.expert_actions()]
+
+    def __call__(self, clouds: dict[str, np.ndarray], phase_index: int, obs: Mapping[str, Any]) -> np.ndarray:
+        return self.poses[phase_index] @ np.linalg.inv(np.asarray(obs["gripper_pose"], np.float64))
+
+
+# ----------------------------------------------------------------------------- auxiliary
+
+
+def auxiliary_from_phases(phases: Sequence[Mapping[str, Any]]) -> list[tuple[bool, bool]]:
+    return [(bool(p["gripper_open"]), bool(p["ignore_collisions"])) for p in phases]
+
+
+def auxiliary_from_episode(episode: Any) -> list[tuple[bool, bool]]:
+    """(gripper_open, ignore_collisions) per phase as one demonstration executed them (its recorded
+    actions, one per phase; the phase table when the counts differ)."""
+    actions = list(episode.actions)
+    if len(actions) == len(episode.phases):
+        return [(bool(a["gripper_open"]), bool(a["ignore_collisions"])) for a in actions]
+    return auxiliary_from_phases(episode.phases)
+
+
+# ----------------------------------------------------------------------------- rollout
+
+
+@dataclass
+class RolloutResult:
+    seed: int
+    success: bool = False
+    phases_completed: int = 0
+    failure_phase: int | None = None
+    failure_phase_name: str | None = None
+    failure_reason: str | None = None
+    failure_detail: str | None = None
+    attempts: list[int] = field(default_factory=list)
+    attempt_failures: list[dict[str, Any]] = field(default_factory=list)
+    steps: int = 0
+    predict_s: float = 0.0
+    wall_s: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def classify(info: Mapping[str, Any]) -> str:
+    return (
+        "prediction_outside_workspace"
+        if info.get("failure_kind") == "OutsideWorkspace"
+        else "motion_planning_failure"
+    )
+
+
+class TaxPolicy:
+    """Algorithm 1 with the execution heuristics of ``PolicyConfig``."""
+
+    def __init__(
+        self,
+        predictor: Predictor,
+        config: PolicyConfig | None = None,
+        auxiliary: Sequence[tuple[bool, bool]] | None = None,
+    ) -> None:
+        self.predictor = predictor
+        self.config = config or PolicyConfig()
+        self.auxiliary = list(auxiliary) if auxiliary is not None else None
+
+    def _step(self, env: Any, pose: np.ndarray, grip: bool, ignore: bool) -> tuple:
+        return env.step({"pose": pose, "gripper_open": grip, "ignore_collisions": ignore})
+
+    def rollout(self, env: Any, seed: int) -> RolloutResult:
+        """Reset ``env`` to ``seed`` and run every phase; the jitter draws are seeded by ``seed``."""
+        cfg = self.config
+        t0 = time.perf_counter()
+        res = RolloutResult(seed=int(seed))
+        rng = np.random.default_rng([int(seed), 0x7A7])
+        obs, _ = env.reset(seed=int(seed))
+        if hasattr(self.predictor, "on_reset"):
+            self.predictor.on_reset(env, obs)
+        phases, names = env.phases, env.label_names
+        kinds = label_kinds(names)
+        aux = self.auxiliary or auxiliary_from_phases(phases)
+        if len(aux) != len(phases) or self.predictor.n_phases < len(phases):
+            raise ValueError(
+                f"task has {len(phases)} phases; auxiliary has {len(aux)}, "
+                f"predictor {self.predictor.n_phases}"
+            )
+
+        def fail(k: int, reason: str, detail: str | None) -> RolloutResult:
+            res.failure_phase, res.failure_phase_name = k, phases[k]["name"]
+            res.failure_reason, res.failure_detail = reason, detail
+            res.wall_s = time.perf_counter() - t0
+            return res
+
+        for k, (grip, ignore) in enumerate(aux):
+            done_phase = False
+            last_reason, last_detail = "motion_planning_failure", None
+            holding = not grip and k > 0 and not aux[k - 1][0]
+            res.attempts.append(0)
+            for attempt in range(max(1, cfg.max_attempts)):
+                res.attempts[k] += 1
+                tp = time.perf_counter()
+                try:
+                    clouds = split_observation(obs, names, phases, k, cfg.gripper_only, kinds)
+                    t_hat = np.asarray(self.predictor(clouds, k, obs), np.float64)
+                except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
+                    res.predict_s += time.perf_counter() - tp
+                    return fail(k, "prediction_failure", str(exc))
+                res.predict_s += time.perf_counter() - tp
+                target = t_hat @ np.asarray(obs["gripper_pose"], np.float64)
+                if not np.all(np.isfinite(target)):
+                    return fail(k, "prediction_failure", "non-finite prediction")
+                if attempt > 0 and cfg.jitter and cfg.jitter_sigma > 0:
+                    target = target.copy()
+                    target[:3, 3] += rng.normal(0.0, cfg.jitter_sigma, 3)
+                info: Mapping[str, Any] = {}
+                reward, terminated, truncated = 0.0, False, False
+                if cfg.z_offset_waypoint > 0 and holding and not ignore:
+                    raised = target.copy()
+                    raised[2, 3] += cfg.z_offset_waypoint
+                    obs, reward, terminated, truncated, info = self._step(env, raised, grip, ignore)
+                    res.steps += 1
+                if not info.get("failure") and not (terminated or truncated):
+                    obs, reward, terminated, truncated, info = self._step(env, target, grip, ignore)
+                    res.steps += 1
+                if info.get("success") or reward >= 1.0:
+                    res.success, res.phases_completed = True, k + 1
+                    res.wall_s = time.perf_counter() - t0
+                    return res
+                if info.get("failure"):
+                    last_reason, last_detail = classify(info), str(info["failure"])
+                    res.attempt_failures.append(
+                        {"phase": k, "attempt": attempt, "reason": last_reason, "detail": last_detail}
+                    )
+                    if terminated or truncated:
+                        return fail(k, "terminated", last_detail)
+                    continue
+                if terminated or truncated:
+                    return fail(k, "terminated", None)
+                done_phase = True
+                break
+            if not done_phase:
+                return fail(k, last_reason, last_detail)
+            res.phases_completed = k + 1
+        return fail(len(phases) - 1, "final_phase_no_success", None)

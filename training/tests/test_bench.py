@@ -1,0 +1,82 @@
+"""Evaluation determinism, bench resume and a tiny quickstart (tiny sizes: 32 px, 2-3 episodes)."""
+
+import json
+
+import pytest
+from _taxpose_tiny import tiny_config
+
+import pytax
+from taxpolicy import bench
+from taxpolicy.cli import main
+from taxpolicy.quickstart import quickstart
+
+IMG = 32
+
+
+@pytest.fixture(scope="module")
+def bench_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    calls = []
+
+    def trainer(*args):
+        calls.append(args)
+        return bench.train_run(*args)
+
+    kw = dict(
+        tasks=["reach_target"],
+        variants=["wrist", "repeat"],
+        demos=2,
+        episodes=2,
+        config=tiny_config(n_points=32, steps=2, n_phases=1),
+        image_size=IMG,
+        trainer=trainer,
+        log=lambda msg: None,
+    )
+    first = bench.run_bench(out, **kw)
+    return out, kw, calls, first
+
+
+def test_bench_writes_tables_and_resumes(bench_dir):
+    out, kw, calls, first = bench_dir
+    assert first["work_done"] == {"demos": 2, "train": 2, "eval": 2}
+    assert len(calls) == 2
+    table = (out / "table.md").read_text()
+    assert "HiveFormer (published)" in table and "TAX-Policy (ours, taxsim)" in table
+    assert "+ repeat-action (taxsim)" in table
+    assert (out / "success.png").stat().st_size > 0
+    res = json.loads((out / "results.json").read_text())
+    assert set(res["tasks"]["reach_target"]) == {"wrist", "repeat"}
+    stamp = (out / "reach_target" / "eval" / "wrist.json").stat().st_mtime_ns
+    second = bench.run_bench(out, **kw)
+    assert second["work_done"] == {"demos": 0, "train": 0, "eval": 0}
+    assert len(calls) == 2
+    assert (out / "reach_target" / "eval" / "wrist.json").stat().st_mtime_ns == stamp
+
+
+def test_eval_is_deterministic_per_seed(bench_dir, tmp_path):
+    out = bench_dir[0]
+    run = out / "reach_target" / "runs" / "taxpose_rgb"
+    paths = [tmp_path / "a.json", tmp_path / "b.json"]
+    for p in paths:
+        args = ["eval", "--task", "reach_target", "--checkpoint", str(run), "--episodes", "2", "--seed", "7"]
+        assert main(args + ["--out", str(p), "--image-size", str(IMG), "--attempts", "3"]) == 0
+    a, b = (p.read_text() for p in paths)
+    assert a == b
+    r = json.loads(a)
+    assert r["episodes"] == 2 and r["seeds"] == [1_000_007, 1_000_008]
+    for key in ("task", "successes", "success_rate", "ci95", "per_phase_failures"):
+        assert key in r
+    logged = ["--out", str(tmp_path / "c.json"), "--image-size", str(IMG), "--attempts", "3"]
+    assert main(args + logged + ["--log-dir", str(tmp_path / "logs")]) == 0
+    logs = sorted((tmp_path / "logs").glob("*.mcap"))
+    assert [p.name for p in logs] == ["episode_1000007.mcap", "episode_1000008.mcap"]
+    assert pytax.read_episode(str(logs[0])).task == "reach_target"
+
+
+def test_quickstart_tiny(tmp_path, capsys):
+    res = quickstart(tmp_path / "qs", demos=2, steps=2, episodes=2, image_size=IMG, jobs=1)
+    assert res["episodes"] == 2 and 0.0 <= res["success_rate"] <= 1.0
+    assert json.loads((tmp_path / "qs" / "results.json").read_text())["task"] == "reach_target"
+    assert pytax.read_episode(str(tmp_path / "qs" / "rollout.mcap")).task == "reach_target"
+    assert (tmp_path / "qs" / "success.png").exists()
+    assert "taxsim replay" in capsys.readouterr().out

@@ -1,0 +1,133 @@
+"""Policy: extraction parity with Rust, label kinds, oracle rollouts and the heuristic switches."""
+
+import numpy as np
+import pytest
+
+import pytax
+from taxpolicy.evaluate import eval_seeds, wilson_ci
+from taxpolicy.extract import (
+    episode_label_kinds,
+    gripper_only_sample,
+    kind_of_name,
+    label_kinds,
+    split_action_anchor,
+)
+from taxpolicy.policy import OraclePredictor, PolicyConfig, TaxPolicy, auxiliary_from_episode, make_env
+
+IMG = 32
+
+
+@pytest.fixture(scope="module")
+def episode():
+    ep = pytax.run_expert("pick_and_lift", 3, image_size=IMG)
+    assert ep.success
+    return ep
+
+
+def test_label_kinds_from_names_match_the_episode(episode):
+    kinds = episode_label_kinds(episode.labels)
+    assert {d["id"]: kind_of_name(d["name"]) for d in episode.labels} == kinds
+    env = pytax.Env("pick_and_lift", image_size=IMG)
+    env.reset(seed=3)
+    assert label_kinds(env.label_names) == kinds
+    assert kind_of_name("panda_link6") == "robot_arm" and kind_of_name("panda_link7") == "gripper"
+    assert kind_of_name("table") == "background" and kind_of_name("target") == "object"
+
+
+def test_live_split_equals_keyframe_samples(episode):
+    names = {d["id"]: d["name"] for d in episode.labels}
+    samples = pytax.keyframe_samples(episode)
+    assert len(samples) == len(episode.phases)
+    for s in samples:
+        k = s["phase_index"]
+        obs = episode.observation(s["start_frame"])
+        for kinds in (episode_label_kinds(episode.labels), label_kinds(names)):
+            split = split_action_anchor(
+                obs["points"], obs["rgb"], obs["labels"], kinds, names, k, episode.phases[k]["action_objects"]
+            )
+            for side in ("action", "anchor"):
+                assert set(np.unique(split[f"{side}_labels"])) == set(np.unique(s[f"{side}_labels"]))
+                assert len(split[f"{side}_points"]) == len(s[f"{side}_points"])
+        only = gripper_only_sample(s, episode_label_kinds(episode.labels))
+        assert {kind_of_name(names[i]) for i in np.unique(only["action_labels"])} == {"gripper"}
+        np.testing.assert_array_equal(only["T_star"], s["T_star"])
+
+
+def test_auxiliary_from_a_demo(episode):
+    assert auxiliary_from_episode(episode) == [(True, False), (False, False), (False, True), (False, True)]
+
+
+@pytest.mark.parametrize("task", ["reach_target", "pick_and_lift"])
+def test_oracle_expert_keyframes_succeed_through_the_policy(task):
+    cfg = PolicyConfig(image_size=IMG)
+    env = make_env(task, cfg)
+    policy = TaxPolicy(OraclePredictor(len(env.phases)), cfg)
+    for seed in eval_seeds(3):
+        r = policy.rollout(env, seed)
+        assert r.success, r
+        assert r.phases_completed == len(env.phases) and r.failure_reason is None
+
+
+def test_action_repeat_and_camera_switches():
+    calls = []
+
+    def factory(task, **kw):
+        calls.append(kw)
+
+    make_env("reach_target", PolicyConfig(), env_factory=factory)
+    make_env("reach_target", PolicyConfig(action_repeat=False, wrist_camera=False), env_factory=factory)
+    assert calls[0]["action_repeats"] == 10 and "wrist" in calls[0]["cameras"]
+    assert calls[1]["action_repeats"] == 0 and "wrist" not in calls[1]["cameras"]
+    # The planner's own heuristics follow the policy switches.
+    make_env("reach_target", PolicyConfig(jitter=False, planner_z_offset=0.0), env_factory=factory)
+    assert calls[0]["planner_perturbation_tries"] is None and calls[0]["planner_z_offset"] == 0.1
+    assert calls[2]["planner_perturbation_tries"] == 0 and calls[2]["planner_z_offset"] == 0.0
+
+
+class FarPredictor:
+    """Always predicts a TCP pose 3 m away (unreachable)."""
+
+    n_phases, use_rgb = 1, False
+
+    def __call__(self, clouds, phase_index, obs):
+        t = np.eye(4)
+        t[:3, 3] = [3.0, 3.0, 3.0]
+        return t
+
+
+class CountingEnv:
+    def __init__(self, env):
+        self.env, self.poses = env, []
+
+    def __getattr__(self, name):
+        return getattr(self.env, name)
+
+    def step(self, action):
+        self.poses.append(np.array(action["pose"]))
+        return self.env.step(action)
+
+
+@pytest.mark.parametrize("jitter", [False, True])
+def test_jitter_switch_and_failure_reasons(jitter):
+    cfg = PolicyConfig(image_size=IMG, max_attempts=4, jitter=jitter)
+    env = CountingEnv(make_env("reach_target", cfg))
+    r = TaxPolicy(FarPredictor(), cfg).rollout(env, eval_seeds(1)[0])
+    assert not r.success and r.attempts == [4] and len(env.poses) == 4
+    assert r.failure_phase_name == "reach" and r.failure_reason == "motion_planning_failure"
+    assert len(r.attempt_failures) == 4
+    moved = [not np.allclose(p, env.poses[0]) for p in env.poses[1:]]
+    assert all(moved) if jitter else not any(moved)
+
+
+def test_no_retries_means_one_attempt():
+    cfg = PolicyConfig(image_size=IMG, max_attempts=1)
+    env = CountingEnv(make_env("reach_target", cfg))
+    r = TaxPolicy(FarPredictor(), cfg).rollout(env, eval_seeds(1)[0])
+    assert r.attempts == [1] and len(env.poses) == 1
+
+
+def test_wilson_interval_and_seeds():
+    lo, hi = wilson_ci(5, 10)
+    assert abs(lo - 0.2366) < 1e-3 and abs(hi - 0.7634) < 1e-3
+    assert wilson_ci(0, 10)[0] == 0.0 and abs(wilson_ci(0, 10)[1] - 0.2775) < 1e-3
+    assert eval_seeds(3, 5) == [1_000_005, 1_000_006, 1_000_007]
