@@ -146,3 +146,20 @@ def test_gymnasium_wrapper_passes_the_env_checker():
     check_env(env, skip_render_check=True)
     obs, _ = env.reset(seed=1)
     assert obs["points"].shape == (256, 3)
+
+
+def test_planner_heuristics_are_switchable():
+    # A top-down goal 5 cm inside the table: every IK solution collides, so the planner perturbs.
+    far = np.eye(4)
+    far[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    far[:3, 3] = [0.3, 0.0, 0.70]
+    on = pytax.Env("reach_target", image_size=16)
+    on.reset(seed=0)
+    *_, info_on = on.step({"pose": far})
+    off = pytax.Env("reach_target", image_size=16, planner_perturbation_tries=0, planner_z_offset=0.0)
+    off.reset(seed=0)
+    *_, info_off = off.step({"pose": far})
+    assert info_on["perturbation_tries"] == 10 and info_off["perturbation_tries"] == 0
+    assert info_on["failure"] == info_off["failure"] == "all goal configurations are in collision"
+    with pytest.raises(ValueError, match="planner_z_offset"):
+        pytax.Env("reach_target", planner_z_offset=-1.0)

@@ -31,6 +31,18 @@ fn config(
     cameras: Option<Vec<String>>,
     action_repeats: Option<usize>,
 ) -> PyResult<taxsim::EnvConfig> {
+    planner_config(image_size, cameras, action_repeats, None, None)
+}
+
+/// `perturbation_tries` and `z_offset` override the planner's goal-perturbation retries and its
+/// post-grasp z-offset waypoint (0 disables either).
+fn planner_config(
+    image_size: u32,
+    cameras: Option<Vec<String>>,
+    action_repeats: Option<usize>,
+    perturbation_tries: Option<usize>,
+    z_offset: Option<f64>,
+) -> PyResult<taxsim::EnvConfig> {
     if !(16..=1024).contains(&image_size) {
         return Err(PyValueError::new_err(format!(
             "image_size must be in 16..=1024, got {image_size}"
@@ -51,7 +63,9 @@ fn config(
     }
     if let Some(z) = z_offset {
         if !z.is_finite() || z < 0.0 {
-            return Err(PyValueError::new_err(format!("planner_z_offset must be >= 0, got {z}")));
+            return Err(PyValueError::new_err(format!(
+                "planner_z_offset must be >= 0, got {z}"
+            )));
         }
         c.plan.post_grasp_z_offset = (z > 0.0).then_some(z);
     }
@@ -125,17 +139,33 @@ pub struct PyEnv {
 #[pymethods]
 impl PyEnv {
     #[new]
-    #[pyo3(signature = (task, image_size=128, cameras=None, images=false, action_repeats=None))]
+    #[pyo3(signature = (
+        task,
+        image_size=128,
+        cameras=None,
+        images=false,
+        action_repeats=None,
+        planner_perturbation_tries=None,
+        planner_z_offset=None
+    ))]
     fn new(
         task: &str,
         image_size: u32,
         cameras: Option<Vec<String>>,
         images: bool,
         action_repeats: Option<usize>,
+        planner_perturbation_tries: Option<usize>,
+        planner_z_offset: Option<f64>,
     ) -> PyResult<Self> {
         guard(|| {
-            let env = taxsim::Env::new(task, config(image_size, cameras, action_repeats)?)
-                .map_err(sim_err)?;
+            let cfg = planner_config(
+                image_size,
+                cameras,
+                action_repeats,
+                planner_perturbation_tries,
+                planner_z_offset,
+            )?;
+            let env = taxsim::Env::new(task, cfg).map_err(sim_err)?;
             Ok(Self {
                 env,
                 images,
