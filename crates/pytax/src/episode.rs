@@ -261,24 +261,7 @@ impl PyEpisode {
                     self.observed_frames()
                 ))
             })?;
-            let d = PyDict::new(py);
-            cloud_into(&d, "", &obs.cloud)?;
-            let images = PyDict::new(py);
-            for img in &obs.images {
-                images.set_item(&img.camera, image_dict(py, img)?)?;
-            }
-            d.set_item("images", images)?;
-            d.set_item("gripper_pose", pose_to_array(py, &f.gripper_pose))?;
-            d.set_item(
-                "joint_positions",
-                f.joint_positions.to_vec().into_pyarray(py),
-            )?;
-            d.set_item(
-                "joint_velocities",
-                f.joint_velocities.to_vec().into_pyarray(py),
-            )?;
-            d.set_item("gripper_open", f.gripper_open)?;
-            Ok(d)
+            crate::sim::obs_dict(py, f, obs)
         })
     }
     /// {label id: body name}.

@@ -72,7 +72,8 @@ fn planner_config(
     Ok(c)
 }
 
-/// The observation dict of API.md from a frame and its rendering.
+/// The observation dict of API.md from a frame and its rendering (`images` is empty when the
+/// images were not rendered or recorded).
 pub fn obs_dict<'py>(
     py: Python<'py>,
     f: &Frame,
@@ -90,13 +91,11 @@ pub fn obs_dict<'py>(
         f.joint_velocities.to_vec().into_pyarray(py),
     )?;
     d.set_item("gripper_open", f.gripper_open)?;
-    if !obs.images.is_empty() {
-        let images = PyDict::new(py);
-        for img in &obs.images {
-            images.set_item(&img.camera, image_dict(py, img)?)?;
-        }
-        d.set_item("images", images)?;
+    let images = PyDict::new(py);
+    for img in &obs.images {
+        images.set_item(&img.camera, image_dict(py, img)?)?;
     }
+    d.set_item("images", images)?;
     Ok(d)
 }
 
