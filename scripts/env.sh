@@ -46,8 +46,17 @@ install_training() {
   rm -rf "$REPO_ROOT/training/build"
 }
 
+build_taxsim() {
+  log "building the taxsim command (release)"
+  (cd "$REPO_ROOT" && cargo build --release --locked --quiet -p taxsim --bin taxsim)
+  # The venv's bin is on PATH for the scripts; a link there makes `taxsim` available once the
+  # venv is activated.
+  ln -sfn "$CARGO_TARGET_DIR/release/taxsim" "$VENV/bin/taxsim"
+}
+
 setup_all() {
   ensure_venv
   build_pytax
+  build_taxsim
   install_training
 }
