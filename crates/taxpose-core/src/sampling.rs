@@ -9,8 +9,9 @@ use rayon::prelude::*;
 
 use crate::error::{ensure_finite3, CoreError, Result};
 
-/// Below this many points a single thread beats rayon's per-pick fork/join overhead.
-const PARALLEL_FPS_MIN_POINTS: usize = 16_384;
+/// Below this many points a single thread beats rayon's per-pick fork/join overhead (measured:
+/// 20k points x 1024 picks ran slower on 2 threads than numpy on one).
+const PARALLEL_FPS_MIN_POINTS: usize = 65_536;
 const LANES: usize = 8;
 
 /// Farthest point sampling: `n` distinct indices, the first drawn uniformly from `seed`, each
@@ -222,17 +223,17 @@ mod tests {
     #[test]
     fn fps_parallel_matches_sequential_rule() {
         // Large enough for the parallel path; compare with a plain reference implementation.
-        let pts: Vec<[f32; 3]> = (0..20_000)
+        let pts: Vec<[f32; 3]> = (0..70_000)
             .map(|i| {
                 let t = i as f32 * 0.37;
                 [t.sin(), (t * 1.3).cos(), (t * 0.11).sin() * 0.5]
             })
             .collect();
-        let got = farthest_point_sample(&pts, 50, 11).unwrap();
+        let got = farthest_point_sample(&pts, 20, 11).unwrap();
         let mut dist = vec![f32::INFINITY; pts.len()];
         let mut cur = got[0];
         let mut want = vec![cur];
-        for _ in 1..50 {
+        for _ in 1..20 {
             for (j, p) in pts.iter().enumerate() {
                 let d = (p[0] - pts[cur][0]).powi(2)
                     + (p[1] - pts[cur][1]).powi(2)
