@@ -51,6 +51,33 @@ pub fn top_down(p: Vector3<f64>, yaw: f64) -> Isometry3<f64> {
     Isometry3::from_parts(Translation3::from(p), turn * down)
 }
 
+/// The top-down pick that grasp-and-lift experts start with: open above the grasp, close at the
+/// grasp, then lift without collision checks (RLBench's `ignore_collisions` lift waypoint).
+pub fn top_down_pick(
+    above: Vector3<f64>,
+    grasp: Vector3<f64>,
+    lifted: Vector3<f64>,
+    yaw: f64,
+) -> Vec<Waypoint> {
+    vec![
+        Waypoint {
+            pose: top_down(above, yaw),
+            gripper_open: true,
+            ignore_collisions: false,
+        },
+        Waypoint {
+            pose: top_down(grasp, yaw),
+            gripper_open: false,
+            ignore_collisions: false,
+        },
+        Waypoint {
+            pose: top_down(lifted, yaw),
+            gripper_open: false,
+            ignore_collisions: true,
+        },
+    ]
+}
+
 /// The yaw among `yaw + k * period` closest to `preferred`: symmetric objects can be grasped
 /// from several sides, and the closest keeps the wrist away from its joint limits.
 pub fn nearest_symmetric_yaw(yaw: f64, period: f64, preferred: f64) -> f64 {

@@ -10,7 +10,7 @@ use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec, COL
 use crate::sensors::Volume;
 use crate::task::{
     distractor_colors, nearest_symmetric_yaw, planar, random_yaw, sample_root, spawn_in_boundary,
-    top_down, SuccessProgress, Task, Waypoint,
+    top_down, top_down_pick, SuccessProgress, Task, Waypoint,
 };
 use crate::world::Sim;
 
@@ -109,28 +109,13 @@ impl Task for PickAndLift {
         let c = block.translation.vector;
         let sensor = Self::sensor_pose(sim)?.translation.vector;
         let above = c + Vector3::new(0.0, 0.0, 0.043);
-        Ok(vec![
-            Waypoint {
-                pose: top_down(above, yaw),
-                gripper_open: true,
-                ignore_collisions: false,
-            },
-            Waypoint {
-                pose: top_down(c, yaw),
-                gripper_open: false,
-                ignore_collisions: false,
-            },
-            Waypoint {
-                pose: top_down(above, yaw),
-                gripper_open: false,
-                ignore_collisions: true,
-            },
-            Waypoint {
-                pose: top_down(sensor, yaw),
-                gripper_open: false,
-                ignore_collisions: true,
-            },
-        ])
+        let mut waypoints = top_down_pick(above, c, above, yaw);
+        waypoints.push(Waypoint {
+            pose: top_down(sensor, yaw),
+            gripper_open: false,
+            ignore_collisions: true,
+        });
+        Ok(waypoints)
     }
 
     fn success(&self, sim: &Sim, _progress: &mut SuccessProgress) -> bool {

@@ -20,7 +20,7 @@ use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec, COL
 use crate::sensors::Volume;
 use crate::task::{
     distractor_colors, nearest_symmetric_yaw, planar, random_yaw, sample_root, spawn_in_boundary,
-    top_down, SuccessProgress, Task, Waypoint,
+    top_down_pick, SuccessProgress, Task, Waypoint,
 };
 use crate::world::Sim;
 
@@ -145,23 +145,7 @@ impl Task for PickUpCup {
         let yaw =
             nearest_symmetric_yaw(phi + std::f64::consts::FRAC_PI_2, std::f64::consts::PI, 0.0);
         let up = |dz: f64| grasp + Vector3::new(0.0, 0.0, dz);
-        Ok(vec![
-            Waypoint {
-                pose: top_down(up(PRE_GRASP), yaw),
-                gripper_open: true,
-                ignore_collisions: false,
-            },
-            Waypoint {
-                pose: top_down(grasp, yaw),
-                gripper_open: false,
-                ignore_collisions: false,
-            },
-            Waypoint {
-                pose: top_down(up(LIFT), yaw),
-                gripper_open: false,
-                ignore_collisions: true,
-            },
-        ])
+        Ok(top_down_pick(up(PRE_GRASP), grasp, up(LIFT), yaw))
     }
 
     fn success(&self, sim: &Sim, _progress: &mut SuccessProgress) -> bool {

@@ -16,7 +16,7 @@ use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec, TABLE_TOP_Z};
 use crate::sensors::Volume;
 use crate::task::{
-    nearest_symmetric_yaw, planar, sample_root, top_down, SuccessProgress, Task, Waypoint,
+    nearest_symmetric_yaw, planar, sample_root, top_down_pick, SuccessProgress, Task, Waypoint,
 };
 use crate::world::Sim;
 
@@ -144,23 +144,7 @@ impl Task for TakeUmbrellaOutOfUmbrellaStand {
         let phi = umbrella.rotation.euler_angles().2;
         let yaw = nearest_symmetric_yaw(phi, std::f64::consts::PI, 0.0);
         let at = |z: f64| Vector3::new(grasp.x, grasp.y, TABLE_TOP_Z + z);
-        Ok(vec![
-            Waypoint {
-                pose: top_down(at(PRE_GRASP_Z), yaw),
-                gripper_open: true,
-                ignore_collisions: false,
-            },
-            Waypoint {
-                pose: top_down(grasp, yaw),
-                gripper_open: false,
-                ignore_collisions: false,
-            },
-            Waypoint {
-                pose: top_down(at(LIFT_Z), yaw),
-                gripper_open: false,
-                ignore_collisions: true,
-            },
-        ])
+        Ok(top_down_pick(at(PRE_GRASP_Z), grasp, at(LIFT_Z), yaw))
     }
 
     fn success(&self, sim: &Sim, _progress: &mut SuccessProgress) -> bool {
