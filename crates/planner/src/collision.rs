@@ -561,26 +561,19 @@ impl<'a> CollisionQuery<'a> {
         if self.in_collision(b) {
             return false;
         }
-        let mut stride = 1usize;
-        while stride * 2 < n {
-            stride *= 2;
-        }
-        // Odd multiples of each stride, coarse to fine: every index in 1..n once.
-        loop {
-            let mut i = stride;
-            while i < n {
-                if self.in_collision(&lerp(a, b, i as f64 / n as f64)) {
-                    return false;
-                }
-                i += 2 * stride;
-            }
-            if stride == 1 {
-                break;
-            }
-            stride /= 2;
-        }
-        true
+        coarse_to_fine(n).all(|i| !self.in_collision(&lerp(a, b, i as f64 / n as f64)))
     }
+}
+
+/// The interior sample indices `1..n` of an edge, coarse to fine (odd multiples of each
+/// power-of-two stride, largest stride first), each once: colliding edges are rejected early.
+pub(crate) fn coarse_to_fine(n: usize) -> impl Iterator<Item = usize> {
+    let mut top = 1usize;
+    while top * 2 < n {
+        top *= 2;
+    }
+    std::iter::successors(Some(top), |&s| (s > 1).then_some(s / 2))
+        .flat_map(move |stride| (stride..n).step_by(2 * stride))
 }
 
 /// Number of segments so that no joint moves more than `resolution` per segment.
@@ -610,6 +603,19 @@ fn _assert_sync() {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn coarse_to_fine_visits_every_interior_index_once() {
+        for n in 1..40 {
+            let mut v: Vec<usize> = super::coarse_to_fine(n).collect();
+            v.sort_unstable();
+            assert_eq!(v, (1..n).collect::<Vec<_>>(), "n = {n}");
+        }
+        assert_eq!(
+            super::coarse_to_fine(8).collect::<Vec<_>>(),
+            [4, 2, 6, 1, 3, 5, 7]
+        );
+    }
+
     use super::*;
 
     #[test]

@@ -3,7 +3,7 @@
 //! when re-checked at a much finer resolution, while still allowing close approaches
 //! such as grasps near a table.
 
-use crate::collision::{lerp, segments, CollisionQuery};
+use crate::collision::{coarse_to_fine, lerp, segments, CollisionQuery};
 use crate::robot::JointVector;
 
 /// What the planners need from a collision checker.
@@ -94,24 +94,12 @@ impl Validity for PaddedValidity<'_> {
             State::Near => near.push(n),
             State::Free => {}
         }
-        let mut stride = 1usize;
-        while stride * 2 < n {
-            stride *= 2;
-        }
-        loop {
-            let mut i = stride;
-            while i < n {
-                match self.state(&lerp(a, b, i as f64 / n as f64)) {
-                    State::Hit => return false,
-                    State::Near => near.push(i),
-                    State::Free => {}
-                }
-                i += 2 * stride;
+        for i in coarse_to_fine(n) {
+            match self.state(&lerp(a, b, i as f64 / n as f64)) {
+                State::Hit => return false,
+                State::Near => near.push(i),
+                State::Free => {}
             }
-            if stride == 1 {
-                break;
-            }
-            stride /= 2;
         }
         if self.padded.in_collision(a) {
             near.push(0);
