@@ -13,16 +13,8 @@ use crate::error::{SimError, SimResult};
 use crate::labels::LabelMap;
 use crate::physics::PhysicsSettings;
 
-/// Arm joint names in chain order.
-pub const ARM_JOINTS: [&str; 7] = [
-    "panda_joint1",
-    "panda_joint2",
-    "panda_joint3",
-    "panda_joint4",
-    "panda_joint5",
-    "panda_joint6",
-    "panda_joint7",
-];
+/// Arm joint names in chain order (the episode log's `joint_positions` order).
+pub use taxpose_core::log::schema::JOINT_NAMES as ARM_JOINTS;
 /// Finger joint names (left, right).
 pub const FINGER_JOINTS: [&str; 2] = ["panda_finger_joint1", "panda_finger_joint2"];
 
