@@ -203,8 +203,11 @@ fn ik_many_is_sorted_by_distance_to_seed_and_deterministic() {
 
 #[test]
 fn model_exposes_dynamics_and_loads_from_file() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/panda.urdf");
-    let m = RobotModel::from_urdf_file(path).expect("file");
+    // Read at run time: the cargo target dir is shared between clones (scripts/env.sh), and a
+    // binary reused from another clone would carry that clone's compile-time path.
+    let dir = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
+    let path = std::path::Path::new(&dir).join("assets/panda.urdf");
+    let m = RobotModel::from_urdf_file(&path).expect("file");
     assert_eq!(m, RobotModel::panda());
     for i in 1..=7 {
         let l = m.link(&format!("panda_link{i}")).expect("link");
