@@ -18,6 +18,7 @@ fn main() {
         let mut env = Env::new(&name, EnvConfig::default()).expect("task");
         let mut ok = 0;
         let mut counts: BTreeMap<usize, usize> = BTreeMap::new();
+        let mut seeds_by_count: BTreeMap<usize, Vec<u64>> = BTreeMap::new();
         let mut failures = Vec::new();
         let t0 = Instant::now();
         let mut frames = 0;
@@ -27,6 +28,7 @@ fn main() {
                     frames += ep.frames.len();
                     let k = ep.keyframes(&KeyframeParams::default()).unwrap().len();
                     *counts.entry(k).or_default() += 1;
+                    seeds_by_count.entry(k).or_default().push(seed);
                     if ep.success {
                         ok += 1;
                     } else {
@@ -42,7 +44,12 @@ fn main() {
             dt / n as f64,
             frames as f64 / n as f64
         );
-        for f in failures.iter().take(5) {
+        // Seeds whose keyframe count is not the most common one, to look at with dump_episode.
+        let modal = counts.iter().max_by_key(|(_, c)| **c).map(|(k, _)| *k);
+        for (k, seeds) in seeds_by_count.iter().filter(|(k, _)| Some(**k) != modal) {
+            println!("  {k} keyframes: seeds {seeds:?}");
+        }
+        for f in failures.iter().take(20) {
             println!("  {f}");
         }
     }

@@ -16,8 +16,9 @@
 //! - wp3's random offset in the placement boundary is drawn from a generator seeded by the
 //!   settled stacks' poses (the expert sees only the simulation).
 //! - The task root is sampled in a smaller region (half extents 0.05 x 0.05) and yaw in
-//!   [-pi/2, pi/4] rather than [-pi/2, pi/2]: at the far end the opening faces away from the
-//!   robot.
+//!   [-pi/2 + 0.45, pi/4] rather than [-pi/2, pi/2]: at the far end the opening faces away
+//!   from the robot, at the near end the pull-out crosses a singularity (`MIN_ROOT_YAW`).
+//! - The stacks' centres are sampled within 2 cm of the safe's axis (`LATERAL`).
 
 use nalgebra::{Isometry3, Vector3};
 use rand::{Rng, SeedableRng};
@@ -43,6 +44,16 @@ const PLACE_CENTER: (f64, f64) = (0.066, -0.124);
 const PLACE_HALF: (f64, f64) = (0.0895, 0.0825);
 /// wp3's approach heading in the task frame (z-axis (0.74, -0.06, -0.67)).
 const PLACE_HEADING: f64 = -0.081;
+/// Lower end of the task root's yaw. Below it the safe's opening faces the robot's base nearly
+/// head-on, and the straight pull-out towards the base needs more wrist flexion than joint 6's
+/// upper limit allows; with joint 6 pinned there and joint 2 passing zero (joints 1 and 3
+/// aligned) the line cannot be followed (14 of 200 seeds failed so with the safe's yaw under
+/// 0.37 rad).
+const MIN_ROOT_YAW: f64 = -std::f64::consts::FRAC_PI_2 + 0.45;
+/// Lateral range of the stacks' centres in the safe (m). RLBench's `money_boundary` allows
+/// more; beyond 2 cm the corner grasp, which approaches up to 18 degrees off the safe's axis,
+/// brings the hand against a side wall at the ends of the yaw range.
+const LATERAL: f64 = 0.02;
 
 fn task_root(sim: &Sim) -> SimResult<Isometry3<f64>> {
     let safe = sim.object_pose("safe_body")?;
@@ -77,7 +88,7 @@ impl Task for TakeMoneyOutSafe {
     }
 
     fn build_scene(&self, rng: &mut ChaCha8Rng) -> SimResult<SceneSpec> {
-        let root = sample_root(rng, 0.05, 0.05, (-std::f64::consts::FRAC_PI_2, 0.785));
+        let root = sample_root(rng, 0.05, 0.05, (MIN_ROOT_YAW, 0.785));
         let (sx, sy, syaw) = SAFE_IN_TASK;
         let safe = root * planar(sx, sy, 0.0, syaw);
         let mut objects = safe_objects(safe, -1.0);
@@ -94,7 +105,7 @@ impl Task for TakeMoneyOutSafe {
                 rng.random_range(0.035..=0.05)
             };
             let x = -SAFE[0] / 2.0 + inside + ex;
-            let y = rng.random_range(-0.03..=0.03);
+            let y = rng.random_range(-LATERAL..=LATERAL);
             objects.push(money_object(
                 name,
                 safe * planar(x, y, SHELF_TOPS[i] + MONEY[2] / 2.0 + 0.0005, yaw),
