@@ -12,7 +12,7 @@ use parry3d::shape::SharedShape;
 
 use crate::convert::pose_to_parry;
 use crate::error::PlannerError;
-use crate::narrow_phase::{hit, segment_distance2};
+use crate::narrow_phase::{hit, segment_distance2, within};
 use crate::robot::{JointVector, Panda, PandaFrame, DOF, FRAME_NAMES, HOME, NUM_FRAMES};
 pub use crate::shape::Shape;
 use crate::urdf::Geometry;
@@ -497,17 +497,22 @@ impl<'a> CollisionQuery<'a> {
                 }
             }
         }
-        // Attached objects vs obstacles and vs the arm.
+        // Attached objects vs obstacles and vs the arm. A held object is padded like the
+        // links, so that paths keep it clear of the scene by the same margin (unpadded, a
+        // path could graze a shelf with it, and the slightest tracking error then pushes the
+        // held object into the shelf).
+        let pad = robot.padding as f32;
         for (i, o) in obs.iter().enumerate() {
             let Some(rel) = o.attached else { continue };
             let wp = pose_to_parry(&(frames[PandaFrame::Hand as usize] * rel)) * o.local;
             let bb = o.shape.compute_aabb(&wp);
-            for leaf in self.world.bvh.intersect_aabb(&bb) {
+            let padded_bb = bb.loosened(pad);
+            for leaf in self.world.bvh.intersect_aabb(&padded_bb) {
                 let j = self.world.bvh_ids[leaf as usize];
-                if j == i || self.obs_pair_allowed(i, j) || !obs[j].aabb.intersects(&bb) {
+                if j == i || self.obs_pair_allowed(i, j) || !obs[j].aabb.intersects(&padded_bb) {
                     continue;
                 }
-                if hit(&wp, &o.shape, &obs[j].world, &obs[j].shape) {
+                if within(&wp, &o.shape, &obs[j].world, &obs[j].shape, pad) {
                     return Some(Contact {
                         a: Body::Obstacle(i),
                         b: Body::Obstacle(j),

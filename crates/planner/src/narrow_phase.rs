@@ -59,6 +59,16 @@ pub(crate) fn hit(p1: &Pose, s1: &SharedShape, p2: &Pose, s2: &SharedShape) -> b
         .unwrap_or(true)
 }
 
+/// True when the shapes are closer than `margin` (`hit` for a zero margin).
+pub(crate) fn within(p1: &Pose, s1: &SharedShape, p2: &Pose, s2: &SharedShape, margin: f32) -> bool {
+    if margin <= 0.0 {
+        return hit(p1, s1, p2, s2);
+    }
+    query::distance(p1, s1.as_ref(), p2, s2.as_ref())
+        .map(|d| d.distance <= margin)
+        .unwrap_or(true)
+}
+
 fn capsule_cuboid(
     pc: &Pose,
     cap: &parry3d::shape::Capsule,
