@@ -679,6 +679,34 @@ mod tests {
     }
 
     #[test]
+    fn held_object_is_padded_like_the_links() {
+        let panda = Panda::new();
+        let q = panda.home();
+        let hand = panda.fk_hand(&q);
+        let mut w = CollisionWorld::new();
+        w.add_obstacle("held", &Shape::cuboid(0.04, 0.04, 0.04), at(5.0, 0.0, 0.0))
+            .expect("add");
+        // The held box's face ends at 0.29 along the hand's z; the wall's face starts 5 mm on.
+        let wall = hand * Isometry3::translation(0.0, 0.0, 0.305);
+        w.add_obstacle("wall", &Shape::cuboid(0.3, 0.3, 0.02), wall)
+            .expect("add");
+        w.attach("held", Isometry3::translation(0.0, 0.0, 0.27))
+            .expect("attach");
+        let nominal = RobotCollider::new(&panda, 0.0).expect("collider");
+        let cq = nominal
+            .query(&w, &AllowedContacts::none(), 0.04)
+            .expect("q");
+        assert!(cq.first_collision(&q).is_none(), "5 mm apart is free");
+        let padded = nominal.with_padding(0.01).expect("padded");
+        let cq = padded.query(&w, &AllowedContacts::none(), 0.04).expect("q");
+        let c = cq.first_collision(&q).expect("within the 1 cm padding");
+        assert_eq!(c.names(&w), ("held".to_string(), "wall".to_string()));
+        let padded = nominal.with_padding(0.004).expect("padded");
+        let cq = padded.query(&w, &AllowedContacts::none(), 0.04).expect("q");
+        assert!(cq.first_collision(&q).is_none(), "beyond a 4 mm padding");
+    }
+
+    #[test]
     fn self_collision_detected() {
         let panda = Panda::new();
         let rc = RobotCollider::new(&panda, 0.0).expect("collider");

@@ -60,7 +60,13 @@ pub(crate) fn hit(p1: &Pose, s1: &SharedShape, p2: &Pose, s2: &SharedShape) -> b
 }
 
 /// True when the shapes are closer than `margin` (`hit` for a zero margin).
-pub(crate) fn within(p1: &Pose, s1: &SharedShape, p2: &Pose, s2: &SharedShape, margin: f32) -> bool {
+pub(crate) fn within(
+    p1: &Pose,
+    s1: &SharedShape,
+    p2: &Pose,
+    s2: &SharedShape,
+    margin: f32,
+) -> bool {
     if margin <= 0.0 {
         return hit(p1, s1, p2, s2);
     }
