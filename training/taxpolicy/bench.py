@@ -150,7 +150,7 @@ def train_run(
 ) -> dict[str, Any]:
     """Train one model of ``variant`` on ``demo_dir`` into ``run_dir``; returns validation metrics."""
     import pytax
-    from taxpolicy.data import load_demos, read_demo_samples, split_by_demo
+    from taxpolicy.data import episode_samples, load_demos, read_demo_samples, split_by_demo
     from taxpolicy.extract import episode_label_kinds, gripper_only_sample
     from taxpolicy.train import train
 
@@ -165,7 +165,7 @@ def train_run(
         def reader(path: Path) -> list[dict[str, Any]]:
             ep = pytax.read_episode(str(path))
             kinds = episode_label_kinds(ep.labels)
-            return [gripper_only_sample(s, kinds) for s in pytax.keyframe_samples(ep)]
+            return [gripper_only_sample(s, kinds) for s in episode_samples(ep)]
 
         cache_dir = demo_dir / ".cache_gripper_only"
     arrays, _ = load_demos(demo_dir, cfg.data, cache_dir, reader)

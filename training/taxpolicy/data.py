@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -126,12 +127,27 @@ def demo_files(demo_dir: str | Path) -> list[Path]:
     return files
 
 
+class UnusableDemo(ValueError):
+    """A demo that cannot be split into the task's phases."""
+
+
+def episode_samples(episode: Any) -> list[dict[str, Any]]:
+    """``pytax.keyframe_samples(episode)``, raising :class:`UnusableDemo` when the episode's
+    keyframes do not match the task's phases (a successful demo in which the keyframe rule saw
+    one stop too few or too many: it has no phase labels)."""
+    import pytax
+
+    try:
+        return list(pytax.keyframe_samples(episode))
+    except ValueError as exc:
+        raise UnusableDemo(str(exc)) from exc
+
+
 def read_demo_samples(path: str | Path) -> list[dict[str, Any]]:
     """The keyframe sample dicts of one demo file (``pytax.read_episode`` + ``pytax.keyframe_samples``)."""
     import pytax
 
-    episode = pytax.read_episode(str(path))
-    return list(pytax.keyframe_samples(episode))
+    return episode_samples(pytax.read_episode(str(path)))
 
 
 def cache_key(files: Sequence[Path], cfg: DataConfig) -> str:
@@ -153,7 +169,8 @@ def load_demos(
     reader: Callable[[Path], list[dict[str, Any]]] | None = None,
 ) -> tuple[dict[str, np.ndarray], bool]:
     """Down-sampled arrays of every keyframe sample of every demo in ``demo_dir`` (``demo`` = file
-    index), cached under ``cache_dir`` (default ``demo_dir/.cache``). Returns (arrays, cache_hit)."""
+    index), cached under ``cache_dir`` (default ``demo_dir/.cache``). Returns (arrays, cache_hit).
+    Demos the reader reports as :class:`UnusableDemo` are left out with a warning."""
     files = demo_files(demo_dir)
     cache_dir = Path(cache_dir) if cache_dir is not None else Path(demo_dir) / ".cache"
     path = cache_dir / f"samples-{cache_key(files, cfg)}.npz"
@@ -162,9 +179,21 @@ def load_demos(
             return {k: z[k] for k in z.files}, True
     read = reader or read_demo_samples
     samples = []
+    skipped = []
     for d, f in enumerate(files):
-        for s in read(f):
-            samples.append({**s, "demo": d})
+        try:
+            demo_samples = read(f)
+        except UnusableDemo as exc:
+            skipped.append(f"{f.name}: {exc}")
+            continue
+        samples.extend({**s, "demo": d} for s in demo_samples)
+    if not samples:
+        raise ValueError(f"no usable demos in {demo_dir}: " + "; ".join(skipped))
+    if skipped:
+        warnings.warn(
+            f"left out {len(skipped)} of {len(files)} demos in {demo_dir}:\n  " + "\n  ".join(skipped),
+            stacklevel=2,
+        )
     arrays = preprocess_samples(samples, cfg)
     cache_dir.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(f".tmp{os.getpid()}.npz")

@@ -7,6 +7,7 @@ import torch
 from taxpolicy.config import DataConfig
 from taxpolicy.data import (
     KeyframeDataset,
+    UnusableDemo,
     augment_sample,
     downsample_indices,
     load_demos,
@@ -64,6 +65,28 @@ def test_cache_hit_on_second_load(tmp_path):
     os.utime(demos / "ep0.mcap", ns=(1, 1))
     _, hit = load_demos(demos, cfg, tmp_path / "cache", reader=reader)
     assert not hit and len(calls) == 6
+
+
+def test_demos_without_phase_labels_are_left_out(tmp_path):
+    demos = tmp_path / "demos"
+    demos.mkdir()
+    for i in range(3):
+        (demos / f"ep{i}.mcap").write_bytes(b"x")
+
+    def reader(path):
+        if path.name == "ep1.mcap":
+            raise UnusableDemo('task "t" has 2 phases but the episode has 1 keyframes [5]')
+        return synthetic_samples(1, seed=0)
+
+    with pytest.warns(UserWarning, match=r"(?s)left out 1 of 3 demos.*ep1.mcap"):
+        a, _ = load_demos(demos, DataConfig(n_points=32), tmp_path / "cache", reader=reader)
+    assert a["demo"].tolist() == [0, 0, 2, 2]
+
+    def nothing_usable(path):
+        raise UnusableDemo("no keyframes")
+
+    with pytest.raises(ValueError, match="no usable demos"):
+        load_demos(demos, DataConfig(n_points=32), tmp_path / "cache2", reader=nothing_usable)
 
 
 @pytest.mark.parametrize("kind", ["yaw", "se3"])
