@@ -203,6 +203,7 @@ def run_bench(
     work = {"demos": 0, "train": 0, "eval": 0}
     results: dict[str, Any] = {
         "config": cfg.name,
+        "steps": steps or cfg.train.steps,
         "demos": demos,
         "episodes": episodes,
         "seed": seed,
@@ -300,7 +301,8 @@ def markdown_tables(results: dict[str, Any]) -> str:
     sep = "|" + "---|" * (len(TASK_ORDER) + 2)
     ran = {v for t in results["tasks"].values() for v in t}
     lines = [
-        f"# Results ({results['config']} config, {results['demos']} demos, {results['episodes']} episodes)",
+        f"# Results ({results['config']} config, {results.get('steps', '?')} training steps, "
+        f"{results['demos']} demos, {results['episodes']} episodes)",
         "",
         "Rows marked *published* are the numbers reported in the TAX-Policy paper (RLBench on CoppeliaSim,",
         "a different simulator); rows marked *taxsim* are ours, measured here. Our cells: success rate",
