@@ -17,7 +17,6 @@ fn main() {
     for name in names {
         let mut env = Env::new(&name, EnvConfig::default()).expect("task");
         let mut ok = 0;
-        let mut counts: BTreeMap<usize, usize> = BTreeMap::new();
         let mut seeds_by_count: BTreeMap<usize, Vec<u64>> = BTreeMap::new();
         let mut failures = Vec::new();
         let t0 = Instant::now();
@@ -27,7 +26,6 @@ fn main() {
                 Ok(ep) => {
                     frames += ep.frames.len();
                     let k = ep.keyframes(&KeyframeParams::default()).unwrap().len();
-                    *counts.entry(k).or_default() += 1;
                     seeds_by_count.entry(k).or_default().push(seed);
                     if ep.success {
                         ok += 1;
@@ -39,6 +37,8 @@ fn main() {
             }
         }
         let dt = t0.elapsed().as_secs_f64();
+        let counts: BTreeMap<usize, usize> =
+            seeds_by_count.iter().map(|(k, s)| (*k, s.len())).collect();
         println!(
             "{name}: {ok}/{n} successful, keyframe counts {counts:?}, {:.3} s per demo, {:.0} frames per demo",
             dt / n as f64,
