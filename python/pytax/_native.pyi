@@ -1,6 +1,7 @@
 """Type stubs of the native module (crates/pytax)."""
 
 import os
+from collections.abc import Callable
 from typing import Any, Literal
 
 import numpy as np
@@ -206,5 +207,6 @@ def generate_demos(
     image_size: int = 128,
     jobs: int = 0,
     images: bool = True,
+    progress: Callable[[int], object] | None = None,
 ) -> list[str]:
     """Paths of `episodes` successful expert demos written as MCAP files."""

@@ -9,6 +9,7 @@ repeat          + action repeat (5 mm / 1 degree, at most 10)
 wrist           + wrist camera = the full TAX-Policy ("ours" in Table 1)
 gripper_only    the full policy with the gripper alone as the action cloud
 baseline        gripper-centric baseline (direct next-TCP-pose regression), full execution
+oracle          no model: the expert's waypoints of each scene through the full execution (the ceiling)
 ==============  ===========================================================================
 
 Every variant keeps the 20 attempts per phase with 1 cm jitter. Variants that share demos and a
@@ -39,6 +40,7 @@ from typing import Any
 from taxpolicy.config import Config, get_config
 from taxpolicy.evaluate import DEMO_SEED_END, evaluate_checkpoint, format_summary, write_json
 from taxpolicy.policy import CAMERAS, PolicyConfig
+from taxpolicy.progress import Progress
 
 TASK_ORDER = [
     "pick_and_lift",
@@ -104,6 +106,7 @@ VARIANTS = {
             "gripper_only", "Gripper-only action", "taxpose_rgb_gripper", True, True, True, gripper_only=True
         ),
         Variant("baseline", "Gripper-centric baseline", "baseline", True, False, True, arch="baseline"),
+        Variant("oracle", "Oracle ceiling (expert waypoints)", "", True, False, True, arch="oracle"),
     ]
 }
 OURS = "wrist"
@@ -121,8 +124,16 @@ def generate_demo_set(
     import pytax
 
     out_dir.mkdir(parents=True, exist_ok=True)
+    bar = Progress(n, f"demos {task}", "demos")
     if wrist:
-        paths = list(pytax.generate_demos(task, n, seed, str(out_dir), image_size=image_size, jobs=jobs))
+
+        def written(k: int) -> None:
+            # Worker threads report their counts in any order.
+            if k > bar.n:
+                bar.update(k - bar.n)
+
+        kwargs = {"image_size": image_size, "jobs": jobs, "progress": written}
+        paths = list(pytax.generate_demos(task, n, seed, str(out_dir), **kwargs))
     else:
         env = pytax.Env(task, image_size=image_size, cameras=[c for c in CAMERAS if c != "wrist"])
         paths, s = [], seed
@@ -139,7 +150,9 @@ def generate_demo_set(
                 path = out_dir / f"{task}_seed{s:06d}.mcap"
                 env.episode(images=True).write(str(path))
                 paths.append(str(path))
+                bar.update(1)
             s += 1
+    bar.close()
     if any(int(Path(p).stem.rsplit("seed", 1)[-1]) >= DEMO_SEED_END for p in paths):
         raise RuntimeError("demo seeds must stay below 1_000_000 (the evaluation seeds)")
     return paths
@@ -170,7 +183,7 @@ def train_run(
         cache_dir = demo_dir / ".cache_gripper_only"
     arrays, _ = load_demos(demo_dir, cfg.data, cache_dir, reader)
     tr, va = split_by_demo(arrays, cfg.data.val_fraction)
-    result = train(cfg, tr, va if len(va["phase_index"]) else None, run_dir, steps=steps, progress=False)
+    result = train(cfg, tr, va if len(va["phase_index"]) else None, run_dir, steps=steps)
     return {"step": result.step, **result.val}
 
 
@@ -223,12 +236,12 @@ def run_bench(
                 write_json(ddir / "done.json", want)
                 work["demos"] += 1
                 log(f"[{task}]   {time.perf_counter() - t0:.1f} s")
-            rdir = tdir / "runs" / v.run
+            rdir: Path | None = tdir / "runs" / v.run if v.run else None
             want_run = json.loads(
                 json.dumps({"config": cfg.to_dict(), "steps": steps, "seed": seed, "demos": want})
             )
-            done = _read_json(rdir / "done.json")
-            if not done or done.get("spec") != want_run or not (rdir / "checkpoint.pt").exists():
+            done = _read_json(rdir / "done.json") if rdir else {}
+            if rdir and (not done or done.get("spec") != want_run or not (rdir / "checkpoint.pt").exists()):
                 log(f"[{task}] training {v.run} ({cfg.name}, {steps or cfg.train.steps} steps) -> {rdir}")
                 t0 = time.perf_counter()
                 val = trainer(task, ddir, rdir, cfg, v, steps, seed)
@@ -318,6 +331,7 @@ def markdown_tables(results: dict[str, Any]) -> str:
     for vname, label in (
         (OURS, "TAX-Policy (ours, taxsim)"),
         ("baseline", "Gripper-centric baseline (taxsim)"),
+        ("oracle", "Oracle ceiling: expert waypoints, same execution (taxsim)"),
     ):
         if vname in ran:
             lines.append(_ours_row(results, vname, label))

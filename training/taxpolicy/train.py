@@ -30,11 +30,12 @@ import torch
 import torch.distributed as dist
 from torch import nn
 
-from taxpolicy.config import Config, get_config
+from taxpolicy.config import AUGMENTATIONS, Config, get_config
 from taxpolicy.data import KeyframeDataset, load_demos, preprocess_samples, split_by_demo
 from taxpolicy.losses import baseline_loss, pose_errors, taxpose_loss
 from taxpolicy.model import build_model
 from taxpolicy.model.heads import phase_onehot
+from taxpolicy.progress import Progress
 
 Samples = Sequence[dict[str, Any]] | dict[str, np.ndarray]
 
@@ -175,8 +176,6 @@ def train(
 ) -> TrainResult:
     """Train ``config`` on the samples; see the module docstring for what is written to ``out_dir``.
     ``model.n_phases`` is raised to the data's phase count when it is smaller."""
-    import tqdm
-
     arrays_train = as_arrays(samples_train, config)
     if arrays_train is None:
         raise ValueError("no training samples")
@@ -257,9 +256,8 @@ def train(
         os.replace(tmp, ckpt_path)
 
     t0 = time.perf_counter()
-    bar = tqdm.tqdm(
-        total=tcfg.steps, initial=start_step, disable=not (progress and is_main), dynamic_ncols=True
-    )
+    desc = f"train {config.task or config.name}"
+    bar = Progress(tcfg.steps, desc, "steps", initial=start_step, enabled=progress and is_main)
     model.train()
     step = start_step
     for step in range(start_step + 1, tcfg.steps + 1):
@@ -377,7 +375,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--steps", type=int, default=None, help="training steps (default: the preset's)")
     p.add_argument("--seed", type=int, default=None, help="seed of weights, batches and augmentation")
     p.add_argument("--device", default="cpu", help="cpu or cuda")
-    p.add_argument("--augmentation", choices=["none", "yaw", "se3"], default=None)
+    p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    p.add_argument("--augmentation", choices=list(AUGMENTATIONS), default=None)
+    p.add_argument("--rot-max", type=float, default=None, help="augmentation rotation bound (rad)")
+    p.add_argument("--trans-max", type=float, default=None, help="augmentation translation bound (m)")
     p.add_argument("--rgb", action="store_true", help="late RGB fusion")
     p.add_argument("--cache-dir", default=None, help="sample cache (default DEMOS/.cache)")
     p.add_argument("--resume", action="store_true", help="continue from RUN_DIR/checkpoint.pt")
@@ -387,6 +388,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd(args: argparse.Namespace) -> int:
+    torch.set_num_threads(max(1, args.threads))
     config = get_config(args.config)
     config.task = args.task
     if args.arch:
@@ -395,6 +397,10 @@ def _cmd(args: argparse.Namespace) -> int:
         config.train.seed = args.seed
     if args.augmentation:
         config.train.augmentation = args.augmentation
+    if args.rot_max is not None:
+        config.train.action_rot_max = args.rot_max
+    if args.trans_max is not None:
+        config.train.translation_max = args.trans_max
     if args.rgb:
         config.model.use_rgb = True
     if args.device.startswith("cuda") and not torch.cuda.is_available():

@@ -330,9 +330,10 @@ pub fn run_expert(py: Python<'_>, task: &str, seed: u64, image_size: u32) -> PyR
 }
 
 /// Writes `episodes` successful expert demos of `task` to `out_dir` (seeds from `seed` on; a
-/// failed seed is skipped and the next one used) and returns their paths.
+/// failed seed is skipped and the next one used) and returns their paths. `progress`, when given,
+/// is called with the number of demos written so far after each one (from a worker thread).
 #[pyfunction]
-#[pyo3(signature = (task, episodes, seed, out_dir, image_size=128, jobs=0, images=true))]
+#[pyo3(signature = (task, episodes, seed, out_dir, image_size=128, jobs=0, images=true, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn generate_demos(
     py: Python<'_>,
@@ -343,6 +344,7 @@ pub fn generate_demos(
     image_size: u32,
     jobs: usize,
     images: bool,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Vec<String>> {
     let req = DemoRequest {
         task: task.to_owned(),
@@ -357,7 +359,20 @@ pub fn generate_demos(
         shard: (0, 1),
         jobs,
     };
-    let report = py.detach(|| gen_demos(&req, &|_| {})).map_err(sim_err)?;
+    let report_progress = |n: usize| {
+        if let Some(cb) = &progress {
+            // A failing callback must not stop the demos: its error is printed, like Python does
+            // for exceptions raised in callbacks it cannot propagate.
+            Python::attach(|py| {
+                if let Err(e) = cb.call1(py, (n,)) {
+                    e.print(py);
+                }
+            });
+        }
+    };
+    let report = py
+        .detach(|| gen_demos(&req, &report_progress))
+        .map_err(sim_err)?;
     Ok(report
         .written
         .iter()
