@@ -10,6 +10,11 @@ interval [low, high]), seed, seeds [first, last], policy (the PolicyConfig), per
 failed attempts}}, including those a retry recovered from), mean_attempts per phase and the per-episode
 records. It holds no timings, so the same command writes the same file. ``--log-dir`` writes one MCAP
 log per rollout (``episode_<seed>.mcap``, the demo format: ``taxsim info``/``taxsim replay``/Foxglove).
+
+``--oracle`` evaluates without a model: each phase's target is the expert's waypoint for the scene,
+run through the same policy loop, planner and heuristics, so its success rate is the ceiling that
+execution allows and a learned policy's shortfall below it is prediction error. Progress goes to
+stderr (a bar on a terminal, a line every 30 s otherwise), with the resident set every 100 episodes.
 """
 
 from __future__ import annotations
@@ -21,13 +26,14 @@ import multiprocessing
 import os
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
 from taxpolicy.policy import (
     REASONS,
     ModelPredictor,
+    OraclePredictor,
     PolicyConfig,
     Predictor,
     RolloutResult,
@@ -35,6 +41,7 @@ from taxpolicy.policy import (
     auxiliary_from_episode,
     make_env,
 )
+from taxpolicy.progress import Progress
 
 DEMO_SEED_END = 1_000_000
 EVAL_SEED_BASE = 1_000_000
@@ -119,9 +126,13 @@ def run_rollouts(
     auxiliary: Sequence[tuple[bool, bool]] | None = None,
     log_dir: str | Path | None = None,
     env_factory: Callable | None = None,
+    env: Any = None,
+    on_episode: Callable[[RolloutResult], None] | None = None,
 ) -> tuple[list[RolloutResult], list[dict]]:
-    """Roll the policy out on each seed in one Env; returns the results and the task's phases."""
-    env = make_env(task, config, env_factory=env_factory)
+    """Roll the policy out on each seed in one Env (``env``, or a new one); returns the results and
+    the task's phases. ``on_episode`` is called after each rollout (progress)."""
+    if env is None:
+        env = make_env(task, config, env_factory=env_factory)
     policy = TaxPolicy(predictor, config, auxiliary)
     out = []
     for s in seeds:
@@ -130,26 +141,46 @@ def run_rollouts(
         if log_dir is not None:
             Path(log_dir).mkdir(parents=True, exist_ok=True)
             env.episode(images=True).write(str(Path(log_dir) / f"episode_{s}.mcap"))
+        if on_episode is not None:
+            on_episode(r)
     return out, list(env.phases)
 
 
+# The state of a worker process of the evaluation pool (set by its initializer, one per process).
 _WORKER: dict[str, Any] = {}
 
 
-def _worker_init(checkpoint: str) -> None:
-    import torch
+def make_predictor(checkpoint: str | Path | None, task: str) -> Predictor:
+    """The trained model of ``checkpoint``, or with None the oracle: the expert's waypoints of each
+    evaluation scene, executed by the same policy loop, planner and heuristics (the success ceiling
+    that execution alone allows)."""
+    if checkpoint is None:
+        import pytax
 
+        return OraclePredictor(len(pytax.Env(task, image_size=16, cameras=["front"]).phases))
     from taxpolicy.model import load_checkpoint
 
+    return ModelPredictor(load_checkpoint(checkpoint))
+
+
+def _worker_init(checkpoint: str | None, task: str) -> None:
+    import torch
+
     torch.set_num_threads(1)
-    _WORKER["predictor"] = ModelPredictor(load_checkpoint(checkpoint))
+    _WORKER.clear()
+    _WORKER.update(predictor=make_predictor(checkpoint, task), envs={})
 
 
-def _worker_run(task: str, seeds: list[int], config: dict, auxiliary: Any, log_dir: str | None) -> list[dict]:
-    results, _ = run_rollouts(
-        task, _WORKER["predictor"], seeds, PolicyConfig.from_dict(config), auxiliary, log_dir
-    )
-    return [r.to_dict() for r in results]
+def _worker_run(task: str, seed: int, config: dict, auxiliary: Any, log_dir: str | None) -> dict:
+    policy = PolicyConfig.from_dict(config)
+    # One Env per worker and task: an episode resets it, and building one costs more than a rollout
+    # of an easy task.
+    key = (task, json.dumps(config, sort_keys=True))
+    env = _WORKER["envs"].get(key)
+    if env is None:
+        env = _WORKER["envs"][key] = make_env(task, policy)
+    results, _ = run_rollouts(task, _WORKER["predictor"], [seed], policy, auxiliary, log_dir, env=env)
+    return results[0].to_dict()
 
 
 def load_policy_config(checkpoint: str | Path) -> PolicyConfig:
@@ -170,46 +201,89 @@ def auxiliary_from_demos(demo_dir: str | Path | None) -> list[tuple[bool, bool]]
     return auxiliary_from_episode(pytax.read_episode(str(demo_files(demo_dir)[0])))
 
 
+def current_rss_mb() -> float:
+    """This process's resident set now (MiB): /proc/self/statm on Linux, else the peak."""
+    try:
+        with open("/proc/self/statm") as fh:
+            pages = int(fh.read().split()[1])
+        return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except (OSError, ValueError, IndexError):
+        import resource
+
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def _worker_task(task: str, seed: int, config: dict, auxiliary: Any, log_dir: str | None) -> tuple:
+    return _worker_run(task, seed, config, auxiliary, log_dir), os.getpid(), current_rss_mb()
+
+
+RSS_EVERY = 100
+
+
 def evaluate_checkpoint(
     task: str,
-    checkpoint: str | Path,
+    checkpoint: str | Path | None,
     episodes: int,
     seed: int = 0,
     config: PolicyConfig | None = None,
     jobs: int = 1,
     log_dir: str | Path | None = None,
     demos: str | Path | None = None,
-) -> tuple[dict[str, Any], dict[str, float]]:
-    """Evaluate a checkpoint; returns (results dict, timing dict). ``jobs`` > 1 splits the seeds over
-    worker processes (one torch thread each); the results do not depend on ``jobs``."""
-    from taxpolicy.model import load_checkpoint
-
-    config = config or load_policy_config(checkpoint)
+    progress: bool = True,
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Evaluate a checkpoint (None: the oracle of ``make_predictor``); returns (results dict, timing
+    dict). ``jobs`` > 1 spreads the seeds over worker processes (one torch thread each); the results
+    do not depend on ``jobs``. The timing dict also holds ``rss_mb``: every ``RSS_EVERY`` episodes,
+    the resident set of the evaluating process(es), to show memory stays flat over long runs."""
+    config = config or (load_policy_config(checkpoint) if checkpoint is not None else PolicyConfig())
     seeds = eval_seeds(episodes, seed)
     aux = auxiliary_from_demos(demos)
     t0 = time.perf_counter()
     log = str(log_dir) if log_dir is not None else None
     jobs = max(1, min(jobs if jobs > 0 else (os.cpu_count() or 1), len(seeds)))
+    ckpt = str(checkpoint) if checkpoint is not None else None
+    name = "oracle" if ckpt is None else "eval"
+    bar = Progress(len(seeds), f"{name} {task}", "episodes", enabled=progress)
+    rss: list[dict[str, float]] = []
+    successes = 0
+
+    def tick(r: RolloutResult, worker_rss: dict[int, float]) -> None:
+        nonlocal successes
+        successes += bool(r.success)
+        bar.set_postfix({"success": f"{successes}/{bar.n + 1}"})
+        bar.update(1)
+        if bar.n % RSS_EVERY == 0 or bar.n == len(seeds):
+            row = {"episodes": bar.n, "main_mb": round(current_rss_mb(), 1)}
+            if worker_rss:
+                row["workers_mb"] = round(sum(worker_rss.values()), 1)
+            rss.append(row)
+
     if jobs == 1:
         results, phases = run_rollouts(
-            task, ModelPredictor(load_checkpoint(checkpoint)), seeds, config, aux, log
+            task, make_predictor(ckpt, task), seeds, config, aux, log, on_episode=lambda r: tick(r, {})
         )
     else:
-        chunks = [seeds[i::jobs] for i in range(jobs)]
         # spawn, not fork: a forked child of a process that already ran torch ops can deadlock.
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(jobs, ctx, initializer=_worker_init, initargs=(str(checkpoint),)) as pool:
-            futs = [pool.submit(_worker_run, task, c, config.to_dict(), aux, log) for c in chunks]
-            results = [RolloutResult(**d) for f in futs for d in f.result()]
+        results, worker_rss = [], {}
+        with ProcessPoolExecutor(jobs, ctx, initializer=_worker_init, initargs=(ckpt, task)) as pool:
+            futs = [pool.submit(_worker_task, task, s, config.to_dict(), aux, log) for s in seeds]
+            for f in as_completed(futs):
+                d, pid, mb = f.result()
+                worker_rss[pid] = mb
+                results.append(RolloutResult(**d))
+                tick(results[-1], worker_rss)
         results.sort(key=lambda r: r.seed)
         phases = list(make_env(task, config).phases)
+    bar.close()
     wall = time.perf_counter() - t0
-    summary = summarize(task, results, phases, config, seed, str(checkpoint))
+    summary = summarize(task, results, phases, config, seed, ckpt or "oracle")
     steps = sum(r.steps for r in results)
     timing = {
         "wall_s": wall,
         "episodes_per_min": 60 * len(results) / wall if wall > 0 else 0.0,
         "predict_ms_per_step": 1000 * sum(r.predict_s for r in results) / max(1, steps),
+        "rss_mb": rss,
     }
     return summary, timing
 
@@ -276,7 +350,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--task", required=True)
-    p.add_argument("--checkpoint", required=True, help="checkpoint.pt or its run directory")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--checkpoint", help="checkpoint.pt or its run directory")
+    src.add_argument(
+        "--oracle",
+        action="store_true",
+        help="no model: the expert's waypoints of each scene through the same policy loop (the ceiling)",
+    )
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=0, help="episode i uses scene seed 1_000_000 + SEED + i")
     p.add_argument("--out", required=True, help="results JSON path")
@@ -284,6 +364,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--log-dir", default=None, help="write one MCAP log per rollout here")
     p.add_argument("--demos", default=None, help="demo dir: its first demo gives the gripper/collision flags")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar or progress lines")
     add_policy_flags(p)
     p.set_defaults(func=_cmd)
 
@@ -292,9 +373,18 @@ def _cmd(args: argparse.Namespace) -> int:
     import torch
 
     torch.set_num_threads(max(1, args.threads))
-    config = policy_from_flags(load_policy_config(args.checkpoint), args)
+    base = load_policy_config(args.checkpoint) if args.checkpoint else PolicyConfig()
+    config = policy_from_flags(base, args)
     summary, timing = evaluate_checkpoint(
-        args.task, args.checkpoint, args.episodes, args.seed, config, args.jobs, args.log_dir, args.demos
+        args.task,
+        None if args.oracle else args.checkpoint,
+        args.episodes,
+        args.seed,
+        config,
+        args.jobs,
+        args.log_dir,
+        args.demos,
+        progress=not args.no_progress,
     )
     write_json(args.out, summary)
     print(format_summary(summary))
@@ -302,6 +392,10 @@ def _cmd(args: argparse.Namespace) -> int:
         f"  {timing['wall_s']:.1f} s, {timing['episodes_per_min']:.1f} episodes/min, "
         f"{timing['predict_ms_per_step']:.1f} ms prediction per step -> {args.out}"
     )
+    if timing["rss_mb"]:
+        print("  resident set (MiB) per episodes done: " + ", ".join(
+            f"{r['episodes']}: {r['main_mb'] + r.get('workers_mb', 0.0):.0f}" for r in timing["rss_mb"]
+        ))
     if args.log_dir:
         print(f"  rollout logs in {args.log_dir}: taxsim info / taxsim replay FILE, or open in Foxglove")
     return 0
