@@ -7,9 +7,9 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from taxpolicy import __version__, bench, demo_geometry, evaluate, quickstart, train
+from taxpolicy import __version__, bench, demo_geometry, diagnose, evaluate, quickstart, train
 
-SUBCOMMANDS = [demo_geometry, train, evaluate, bench, quickstart]
+SUBCOMMANDS = [demo_geometry, train, evaluate, diagnose, bench, quickstart]
 
 
 def build_parser() -> argparse.ArgumentParser:
