@@ -21,7 +21,7 @@ from typing import Any
 
 ARCHS = ("taxpose", "baseline")
 EDGE_MODES = ("cat", "rel")
-AUGMENTATIONS = ("none", "yaw", "se3")
+AUGMENTATIONS = ("none", "yaw", "se3", "drift")
 SCHEDULES = ("constant", "cosine")
 
 

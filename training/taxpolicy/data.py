@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from taxpolicy.config import DataConfig
+from taxpolicy.config import AUGMENTATIONS, DataConfig
 
 ARRAY_KEYS = ("action_points", "action_rgb", "anchor_points", "anchor_rgb", "T_action", "T_next", "T_star")
 CACHE_VERSION = 1
@@ -234,12 +234,15 @@ def random_transform(
     rng: np.random.Generator, kind: str, center: np.ndarray, rot_max: float, trans_max: float
 ) -> np.ndarray:
     """A rigid (4, 4) transform rotating about ``center`` then translating. ``kind``: ``none``,
-    ``yaw`` (uniform about world z), ``se3`` (random axis, angle U(0, rot_max))."""
+    ``yaw`` (uniform about world z), ``small_yaw`` (about world z, angle U(-rot_max, rot_max)),
+    ``se3`` (random axis, angle U(0, rot_max))."""
     t = np.eye(4)
     if kind == "none":
         return t
     if kind == "yaw":
         r = axis_angle_matrix(np.array([0.0, 0.0, 1.0]), rng.uniform(0.0, 2 * np.pi))
+    elif kind == "small_yaw":
+        r = axis_angle_matrix(np.array([0.0, 0.0, 1.0]), rng.uniform(-rot_max, rot_max))
     elif kind == "se3":
         r = axis_angle_matrix(rng.normal(size=3), rng.uniform(0.0, rot_max))
     else:
@@ -262,12 +265,15 @@ def augment_sample(
     trans_max: float = 0.5,
 ) -> dict[str, np.ndarray]:
     """Apply T0 to the action cloud and T1 to the anchor cloud; update the target and poses.
-    ``augmentation``: ``none``, ``yaw`` (both yaw) or ``se3`` (action SE(3), anchor yaw)."""
+    ``augmentation``: ``none``, ``yaw`` (both yaw), ``se3`` (action SE(3), anchor yaw) or ``drift``
+    (the action alone moved by a small yaw and translation, the start-pose drift that later phases
+    see at evaluation; the anchor and so the goal stay where they are)."""
     if augmentation == "none":
         return dict(sample, T_gt=sample["T_star"])
-    action_kind = "se3" if augmentation == "se3" else "yaw"
+    action_kind = {"se3": "se3", "drift": "small_yaw"}.get(augmentation, "yaw")
+    anchor_kind = "none" if augmentation == "drift" else "yaw"
     t0 = random_transform(rng, action_kind, sample["action_points"].mean(0), rot_max, trans_max)
-    t1 = random_transform(rng, "yaw", sample["anchor_points"].mean(0), rot_max, trans_max)
+    t1 = random_transform(rng, anchor_kind, sample["anchor_points"].mean(0), rot_max, trans_max)
     out = dict(sample)
     out["action_points"] = transform_points(t0, sample["action_points"])
     out["anchor_points"] = transform_points(t1, sample["anchor_points"])
@@ -295,7 +301,7 @@ class KeyframeDataset(torch.utils.data.Dataset):
         rot_max: float = np.pi,
         trans_max: float = 0.5,
     ) -> None:
-        if augmentation not in ("none", "yaw", "se3"):
+        if augmentation not in AUGMENTATIONS:
             raise ValueError(f"unknown augmentation {augmentation!r}")
         self.arrays, self.augmentation, self.seed = arrays, augmentation, seed
         self.rot_max, self.trans_max = rot_max, trans_max
