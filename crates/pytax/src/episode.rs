@@ -6,7 +6,7 @@ use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
 use pyo3::exceptions::{PyFileNotFoundError, PyIndexError, PyOSError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyDict;
 use taxpose_core::log::{self, ObservationFrames, WriteOptions};
 use taxpose_core::{
     self as core, ActionPlacement, CameraImage, CoreError, Episode, Event, KeyframeParams,
@@ -15,6 +15,7 @@ use taxpose_core::{
 
 use crate::arrays::pose_to_array;
 use crate::errors::{core_err, guard, value_err};
+use crate::phases::{phase_dicts, resolved_symmetries};
 
 /// File errors keep their Python type: a missing path is `FileNotFoundError`, other I/O
 /// failures `OSError`; everything else (corrupted or foreign files) is `ValueError`.
@@ -295,21 +296,10 @@ impl PyEpisode {
             })
             .collect()
     }
-    /// Task phases: dicts {name, action_objects, gripper_open, ignore_collisions}.
+    /// Task phases: dicts {name, action_objects, gripper_open, ignore_collisions, symmetry}.
     #[getter]
     fn phases<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-        self.inner
-            .phases
-            .iter()
-            .map(|p| {
-                let d = PyDict::new(py);
-                d.set_item("name", &p.name)?;
-                d.set_item("action_objects", PyList::new(py, &p.action_objects)?)?;
-                d.set_item("gripper_open", p.gripper_open)?;
-                d.set_item("ignore_collisions", p.ignore_collisions)?;
-                Ok(d)
-            })
-            .collect()
+        phase_dicts(py, &self.inner.task, &self.inner.phases)
     }
 
     /// Writes the episode as MCAP. observations: "all" | "keyframes" | "none"; images: write
@@ -435,12 +425,15 @@ pub fn keyframe_samples<'py>(
                 core::keyframe_samples(ep, &kf, placement)
             })
             .map_err(core_err)?;
+        let symmetries = resolved_symmetries(&ep.task, &ep.phases);
         samples
             .iter()
             .map(|s| {
                 let d = PyDict::new(py);
                 d.set_item("phase", &s.phase)?;
                 d.set_item("phase_index", s.phase_index)?;
+                let symmetry = symmetries.get(s.phase_index).copied().unwrap_or_default();
+                d.set_item("symmetry", symmetry.code())?;
                 d.set_item("start_frame", s.start_frame)?;
                 d.set_item("key_frame", s.key_frame)?;
                 cloud_into(&d, "action_", &s.action)?;

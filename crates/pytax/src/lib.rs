@@ -7,6 +7,7 @@ mod arrays;
 mod episode;
 mod errors;
 mod geometry;
+mod phases;
 mod robot;
 mod sim;
 

@@ -15,6 +15,7 @@ use taxsim::{SimError, StepInfo};
 use crate::arrays::{pose_from_array, pose_to_array};
 use crate::episode::{cloud_into, image_dict, PyEpisode};
 use crate::errors::guard;
+use crate::phases::phase_dicts;
 
 /// Input problems are ValueError; everything else the simulator reports is RuntimeError.
 pub fn sim_err(e: SimError) -> PyErr {
@@ -259,21 +260,11 @@ impl PyEnv {
         Ok(d)
     }
 
-    /// The task's phases: name, action_objects, gripper_open (after), ignore_collisions.
+    /// The task's phases: name, action_objects, gripper_open (after), ignore_collisions,
+    /// symmetry (the goal's about the TCP z axis: 1 none, n >= 2 n-fold, -1 continuous).
     #[getter]
     fn phases<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-        self.env
-            .phases()
-            .iter()
-            .map(|p| {
-                let d = PyDict::new(py);
-                d.set_item("name", &p.name)?;
-                d.set_item("action_objects", p.action_objects.clone())?;
-                d.set_item("gripper_open", p.gripper_open)?;
-                d.set_item("ignore_collisions", p.ignore_collisions)?;
-                Ok(d)
-            })
-            .collect()
+        phase_dicts(py, self.env.task().name(), &self.env.phases())
     }
 
     #[getter]

@@ -52,7 +52,7 @@ pub use error::{CoreError, Result};
 pub use keyframe::{detect_keyframes, KeyframeParams, KeyframeVariant};
 pub use log::{read_episode, summarize, write_episode, EpisodeSummary, WriteOptions};
 pub use neighbors::{knn, remove_outliers};
-pub use phase::PhaseSpec;
+pub use phase::{GoalSymmetry, PhaseSpec};
 pub use pointcloud::PointCloud;
 pub use procrustes::{procrustes, procrustes_batch, procrustes_batch_flat, two_way_procrustes};
 pub use sampling::{farthest_point_sample, voxel_downsample};

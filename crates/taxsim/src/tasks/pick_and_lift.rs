@@ -3,7 +3,7 @@
 
 use nalgebra::{Isometry3, Vector3};
 use rand_chacha::ChaCha8Rng;
-use taxpose_core::PhaseSpec;
+use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec, COLORS};
@@ -40,11 +40,17 @@ impl Task for PickAndLift {
     }
 
     fn phases(&self) -> Vec<PhaseSpec> {
+        // Above and at the cube: quarter turns (a top-down grasp of a cube from either pair
+        // of faces, the expert's choice). Holding it: any yaw, as the cube hangs centred on the
+        // TCP axis, the lift is straight up in free space (distractors at least 10 cm away)
+        // and the success cone is round.
         vec![
-            PhaseSpec::new("pregrasp", &[], true, false),
-            PhaseSpec::new("grasp", &[], false, false),
-            PhaseSpec::new("lift", &["pick_and_lift_target"], false, true),
-            PhaseSpec::new("final", &["pick_and_lift_target"], false, true),
+            PhaseSpec::new("pregrasp", &[], true, false).with_symmetry(GoalSymmetry::Order(4)),
+            PhaseSpec::new("grasp", &[], false, false).with_symmetry(GoalSymmetry::Order(4)),
+            PhaseSpec::new("lift", &["pick_and_lift_target"], false, true)
+                .with_symmetry(GoalSymmetry::Continuous),
+            PhaseSpec::new("final", &["pick_and_lift_target"], false, true)
+                .with_symmetry(GoalSymmetry::Continuous),
         ]
     }
 

@@ -13,7 +13,7 @@
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand_chacha::ChaCha8Rng;
-use taxpose_core::PhaseSpec;
+use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec, COLORS};
@@ -83,10 +83,12 @@ impl Task for PickUpCup {
     }
 
     fn phases(&self) -> Vec<PhaseSpec> {
+        // The hand's half turn at the wall (the fingers stay radial). Once held, the cup
+        // hangs off the TCP axis with its handle: a turn would swing it through the scene.
         vec![
-            PhaseSpec::new("pregrasp", &[], true, false),
-            PhaseSpec::new("grasp", &[], false, false),
-            PhaseSpec::new("lift", &["cup1"], false, true),
+            PhaseSpec::new("pregrasp", &[], true, false).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("grasp", &[], false, false).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("lift", &["cup1"], false, true).with_symmetry(GoalSymmetry::None),
         ]
     }
 

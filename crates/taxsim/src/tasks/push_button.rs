@@ -3,7 +3,7 @@
 
 use nalgebra::Isometry3;
 use rand_chacha::ChaCha8Rng;
-use taxpose_core::PhaseSpec;
+use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec, SpringJoint, COLORS};
@@ -27,9 +27,11 @@ impl Task for PushButton {
     }
 
     fn phases(&self) -> Vec<PhaseSpec> {
+        // Quarter turns: the closed hand presses the centre of a round plate on a square base,
+        // and the expert aligns its yaw with the base's nearest quarter turn.
         vec![
-            PhaseSpec::new("prepush", &[], false, false),
-            PhaseSpec::new("postpush", &[], false, true),
+            PhaseSpec::new("prepush", &[], false, false).with_symmetry(GoalSymmetry::Order(4)),
+            PhaseSpec::new("postpush", &[], false, true).with_symmetry(GoalSymmetry::Order(4)),
         ]
     }
 

@@ -21,7 +21,7 @@
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use planner::robot::{JointVector, HOME};
 use rand_chacha::ChaCha8Rng;
-use taxpose_core::PhaseSpec;
+use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, SceneSpec, ROBOT_BASE};
@@ -182,11 +182,14 @@ impl Task for PutKnifeOnChoppingBoard {
     }
 
     fn phases(&self) -> Vec<PhaseSpec> {
+        // The horizontal hand's half turn at the handle (its roll, which the expert treats as
+        // equivalent). Held, the knife lies across the TCP axis, blade one way: a half turn
+        // would point the blade up out of the slot, or off the board.
         vec![
-            PhaseSpec::new("pregrasp", &[], true, false),
-            PhaseSpec::new("grasp", &[], false, false),
-            PhaseSpec::new("lift", &["knife"], false, true),
-            PhaseSpec::new("place", &["knife"], true, false),
+            PhaseSpec::new("pregrasp", &[], true, false).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("grasp", &[], false, false).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("lift", &["knife"], false, true).with_symmetry(GoalSymmetry::None),
+            PhaseSpec::new("place", &["knife"], true, false).with_symmetry(GoalSymmetry::None),
         ]
     }
 

@@ -23,7 +23,7 @@
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use taxpose_core::PhaseSpec;
+use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, SceneSpec};
@@ -181,12 +181,17 @@ impl Task for PutMoneyInSafe {
     }
 
     fn phases(&self) -> Vec<PhaseSpec> {
+        // The tilted hand's half turn at the corner (the fingers stay horizontal). Held by a
+        // corner, the stack hangs off the tilted TCP axis: a turn would tip it up.
         vec![
-            PhaseSpec::new("pregrasp", &[], true, false),
-            PhaseSpec::new("grasp", &[], false, false),
-            PhaseSpec::new("lift", &["dollar_stack"], false, true),
-            PhaseSpec::new("preplace", &["dollar_stack"], false, false),
-            PhaseSpec::new("place", &["dollar_stack"], true, false),
+            PhaseSpec::new("pregrasp", &[], true, false).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("grasp", &[], false, false).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("lift", &["dollar_stack"], false, true)
+                .with_symmetry(GoalSymmetry::None),
+            PhaseSpec::new("preplace", &["dollar_stack"], false, false)
+                .with_symmetry(GoalSymmetry::None),
+            PhaseSpec::new("place", &["dollar_stack"], true, false)
+                .with_symmetry(GoalSymmetry::None),
         ]
     }
 

@@ -4,7 +4,7 @@
 use nalgebra::{Isometry3, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use taxpose_core::PhaseSpec;
+use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use crate::error::{SimError, SimResult};
 use crate::scene::{
@@ -31,7 +31,11 @@ impl Task for ReachTarget {
     }
 
     fn phases(&self) -> Vec<PhaseSpec> {
-        vec![PhaseSpec::new("reach", &["target"], true, false)]
+        // Any yaw: success only asks for the tip inside the cylinder about the target (a
+        // visual, non-respondable sphere), and the expert's yaw is a fixed world yaw that an
+        // augmented sample cannot show.
+        vec![PhaseSpec::new("reach", &["target"], true, false)
+            .with_symmetry(GoalSymmetry::Continuous)]
     }
 
     fn build_scene(&self, rng: &mut ChaCha8Rng) -> SimResult<SceneSpec> {

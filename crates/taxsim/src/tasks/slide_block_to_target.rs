@@ -14,7 +14,7 @@
 
 use nalgebra::{Isometry3, Vector3};
 use rand_chacha::ChaCha8Rng;
-use taxpose_core::PhaseSpec;
+use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, SceneSpec, COLORS, TABLE_TOP_Z};
@@ -47,9 +47,11 @@ impl Task for SlideBlockToTarget {
     }
 
     fn phases(&self) -> Vec<PhaseSpec> {
+        // The closed hand's half turn: it pushes with the same finger faces. A quarter turn
+        // would push with the fingers' edges.
         vec![
-            PhaseSpec::new("preslide", &[], false, false),
-            PhaseSpec::new("postslide", &[], false, true),
+            PhaseSpec::new("preslide", &[], false, false).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("postslide", &[], false, true).with_symmetry(GoalSymmetry::Order(2)),
         ]
     }
 

@@ -14,7 +14,7 @@
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rand_chacha::ChaCha8Rng;
-use taxpose_core::PhaseSpec;
+use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec};
@@ -84,12 +84,17 @@ impl Task for StackWine {
     }
 
     fn phases(&self) -> Vec<PhaseSpec> {
+        // The horizontal hand's half turn at the neck (the fingers stay horizontal; a quarter
+        // turn would close them along the neck). Held, the bottle lies across the TCP axis: a
+        // half turn would stand it on its head, or turn its bottom away from the slot.
         vec![
-            PhaseSpec::new("pregrasp", &[], true, false),
-            PhaseSpec::new("grasp", &[], false, false),
-            PhaseSpec::new("lift", &["wine_bottle"], false, true),
-            PhaseSpec::new("preplace", &["wine_bottle"], false, false),
-            PhaseSpec::new("place", &["wine_bottle"], true, false),
+            PhaseSpec::new("pregrasp", &[], true, false).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("grasp", &[], false, false).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("lift", &["wine_bottle"], false, true).with_symmetry(GoalSymmetry::None),
+            PhaseSpec::new("preplace", &["wine_bottle"], false, false)
+                .with_symmetry(GoalSymmetry::None),
+            PhaseSpec::new("place", &["wine_bottle"], true, false)
+                .with_symmetry(GoalSymmetry::None),
         ]
     }
 

@@ -23,7 +23,7 @@
 use nalgebra::{Isometry3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use taxpose_core::PhaseSpec;
+use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use super::put_money_in_safe::{
     back_off, corner_grasp, money_object, safe_objects, tilted, APPROACH, MONEY, SAFE, SHELF_TOPS,
@@ -79,11 +79,15 @@ impl Task for TakeMoneyOutSafe {
     }
 
     fn phases(&self) -> Vec<PhaseSpec> {
+        // As put_money_in_safe: the tilted hand's half turn at the corner; none once the
+        // stack hangs from it.
         vec![
-            PhaseSpec::new("pregrasp", &[], true, false),
-            PhaseSpec::new("grasp", &[], false, true),
-            PhaseSpec::new("lift", &["dollar_stack0"], false, true),
-            PhaseSpec::new("place", &["dollar_stack0"], true, false),
+            PhaseSpec::new("pregrasp", &[], true, false).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("grasp", &[], false, true).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("lift", &["dollar_stack0"], false, true)
+                .with_symmetry(GoalSymmetry::None),
+            PhaseSpec::new("place", &["dollar_stack0"], true, false)
+                .with_symmetry(GoalSymmetry::None),
         ]
     }
 

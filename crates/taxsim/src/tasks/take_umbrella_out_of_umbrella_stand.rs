@@ -10,7 +10,7 @@
 
 use nalgebra::{Isometry3, Vector3};
 use rand_chacha::ChaCha8Rng;
-use taxpose_core::PhaseSpec;
+use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec, TABLE_TOP_Z};
@@ -95,10 +95,14 @@ impl Task for TakeUmbrellaOutOfUmbrellaStand {
 
     fn phases(&self) -> Vec<PhaseSpec> {
         // "pregasp" is the TAX-Pose authors' spelling.
+        // Above and at the handle: half turns (the bar and the hand are both half-turn
+        // symmetric). Held on its axis, the round umbrella lifts out of the stand at any yaw
+        // (the handle bar is above the stand's walls).
         vec![
-            PhaseSpec::new("pregasp", &[], true, false),
-            PhaseSpec::new("grasp", &[], false, false),
-            PhaseSpec::new("lift", &["umbrella"], false, true),
+            PhaseSpec::new("pregasp", &[], true, false).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("grasp", &[], false, false).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("lift", &["umbrella"], false, true)
+                .with_symmetry(GoalSymmetry::Continuous),
         ]
     }
 
