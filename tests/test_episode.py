@@ -71,6 +71,8 @@ def test_keyframe_samples(written):
     ep = pytax.read_episode(written)
     samples = pytax.keyframe_samples(ep)
     assert [s["phase"] for s in samples] == ["grasp", "place"]
+    # The synthetic task declares no symmetry and is no simulator task: none.
+    assert [s["symmetry"] for s in samples] == [p["symmetry"] for p in ep.phases] == [1, 1]
     for s in samples:
         assert s["action_points"].shape[1] == 3 and s["action_points"].dtype == np.float32
         assert s["anchor_rgb"].dtype == np.uint8 and s["anchor_labels"].dtype == np.int32

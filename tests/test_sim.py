@@ -113,6 +113,7 @@ def test_expert_env_observation_and_labels():
     names = env.label_names
     assert "pick_and_lift_target" in names.values() and "panda_hand" in names.values()
     assert [p["name"] for p in env.phases] == ["pregrasp", "grasp", "lift", "final"]
+    assert [p["symmetry"] for p in env.phases] == [4, 4, 2, 2]
     for a in env.expert_actions():
         obs, reward, terminated, truncated, info = env.step(a)
     assert terminated and reward == 1.0 and info["success"]
@@ -126,6 +127,7 @@ def test_demo_mcap_read_episode_keyframe_samples_round_trip(tmp_path):
     assert len(ep.keyframes) == 4
     samples = pytax.keyframe_samples(ep)
     assert [s["phase"] for s in samples] == ["pregrasp", "grasp", "lift", "final"]
+    assert [s["symmetry"] for s in samples] == [p["symmetry"] for p in ep.phases] == [4, 4, 2, 2]
     target = [k for k, v in ep.label_names.items() if v == "pick_and_lift_target"][0]
     assert target not in samples[0]["action_labels"] and target in samples[2]["action_labels"]
     for s in samples:

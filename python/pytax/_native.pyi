@@ -110,7 +110,13 @@ class Episode:
     def labels(self) -> list[dict[str, Any]]: ...
     @property
     def phases(self) -> list[dict[str, Any]]:
-        """{name, action_objects, gripper_open, ignore_collisions} per phase."""
+        """{name, action_objects, gripper_open, ignore_collisions, symmetry} per phase.
+
+        symmetry (int): the rotations about the goal TCP's own z axis that give an equally good
+        goal, G @ Rz(theta): 1 = none (only G), n >= 2 = n-fold (theta = 2 pi k / n, e.g. 2 for
+        the gripper's half turn, 4 for a top-down cube grasp), -1 = continuous (any theta).
+        Episodes recorded before phases declared it take the task's current table (matched by
+        phase name), else 1."""
     def write(
         self,
         path: str | os.PathLike[str],
@@ -131,7 +137,8 @@ def keyframe_samples(
     episode: Episode, variant: Literal["rlbench", "pregrasp"] = "rlbench", teleport: bool = False
 ) -> list[dict[str, Any]]:
     """Per phase: phase, phase_index, start_frame, key_frame, action_/anchor_ points/rgb/labels,
-    T_action, T_next, T_star (4, 4)."""
+    T_action, T_next, T_star (4, 4), and symmetry (int, the phase's goal symmetry as in
+    Episode.phases: 1 none, n >= 2 n-fold about the TCP z axis, -1 continuous)."""
 
 def _synthetic_episode(seed: int = 0) -> Episode:
     """Test fixture: a small deterministic synthetic episode (not a simulation)."""
@@ -187,7 +194,8 @@ class Env:
     @property
     def label_names(self) -> dict[int, str]: ...
     @property
-    def phases(self) -> list[dict]: ...
+    def phases(self) -> list[dict]:
+        """As Episode.phases, symmetry included."""
     @property
     def task(self) -> str: ...
     @property

@@ -2,7 +2,9 @@
 
 A *sample dict* is what ``pytax.keyframe_samples(episode)`` returns per phase: ``phase``,
 ``phase_index``, ``action_points`` (N, 3), ``action_rgb`` (N, 3) uint8, ``anchor_points``, ``anchor_rgb``,
-``T_action`` (the action pose at h), ``T_next`` (at h + 1) and ``T_star = T_next @ inv(T_action)``.
+``T_action`` (the action pose at h), ``T_next`` (at h + 1), ``T_star = T_next @ inv(T_action)`` and
+``symmetry``, the goal's rotational symmetry about the TCP's own z axis (1 none, n >= 2 n-fold,
+``SYMMETRY_CONTINUOUS`` = -1 any yaw; missing means 1).
 
 Down-sampling follows the authors (taxpose-facts.md 3.2): FPS to 2N, radius outlier removal (radius
 0.1 m, at least one neighbour), FPS to N; a cloud with fewer than N points left is padded by random
@@ -12,6 +14,12 @@ Augmentation (taxpose-facts.md 1.11) draws an independent rigid T0 for the actio
 anchor cloud (rotations are about each cloud's centroid so it stays in the workspace). The target then
 becomes T_gt = T1 T* T0^-1, which maps the augmented action onto the augmented goal T1 T* x; the poses
 become T_action' = T0 T_action and T_next' = T1 T_next (so T_gt = T_next' T_action'^-1 still holds).
+
+Symmetry: the expert picks one of a phase's equivalent goals T_next Rz(theta) (the one nearest its home
+yaw). Once T0 turns the action independently of the anchor, which one it picked no longer shows in the
+sample, so the augmented target is re-chosen as the equivalent nearest (in rotation angle) to T_action':
+T_next' -> T_next' Rz(theta*), and T_gt = T_next' T_action'^-1 with that T_next'. Un-augmented samples
+keep the expert's choice.
 """
 
 from __future__ import annotations
@@ -30,7 +38,8 @@ import torch
 from taxpolicy.config import DataConfig
 
 ARRAY_KEYS = ("action_points", "action_rgb", "anchor_points", "anchor_rgb", "T_action", "T_next", "T_star")
-CACHE_VERSION = 1
+CACHE_VERSION = 2
+SYMMETRY_CONTINUOUS = -1
 
 
 # ----------------------------------------------------------------------------- down-sampling
@@ -84,11 +93,12 @@ def prepare_cloud(
 
 def preprocess_samples(samples: Sequence[dict[str, Any]], cfg: DataConfig) -> dict[str, np.ndarray]:
     """Sample dicts -> stacked arrays: points/rgb (S, N, 3) float32, poses (S, 4, 4) float64,
-    ``phase_index`` (S,) int64, ``demo`` (S,) int64 (the sample's ``demo`` key, else its position)."""
+    ``phase_index`` (S,) int64, ``symmetry`` (S,) int64 (the sample's key, else 1) and ``demo`` (S,)
+    int64 (the sample's ``demo`` key, else its position)."""
     if not samples:
         raise ValueError("no samples to preprocess")
     out: dict[str, list[np.ndarray]] = {k: [] for k in ARRAY_KEYS}
-    phases, demos = [], []
+    phases, symmetries, demos = [], [], []
     for i, s in enumerate(samples):
         seed = cfg.seed + i
         for side in ("action", "anchor"):
@@ -109,9 +119,11 @@ def preprocess_samples(samples: Sequence[dict[str, Any]], cfg: DataConfig) -> di
         out["T_next"].append(t_next)
         out["T_star"].append(t_star)
         phases.append(int(s["phase_index"]))
+        symmetries.append(int(s.get("symmetry", 1)))
         demos.append(int(s.get("demo", i)))
     arrays = {k: np.stack(v) for k, v in out.items()}
     arrays["phase_index"] = np.asarray(phases, np.int64)
+    arrays["symmetry"] = np.asarray(symmetries, np.int64)
     arrays["demo"] = np.asarray(demos, np.int64)
     return arrays
 
@@ -254,6 +266,33 @@ def transform_points(t: np.ndarray, p: np.ndarray) -> np.ndarray:
     return (p.astype(np.float64) @ t[:3, :3].T + t[:3, 3]).astype(np.float32)
 
 
+def symmetric_yaw(goal: np.ndarray, start: np.ndarray, symmetry: int) -> float:
+    """The angle theta allowed by ``symmetry`` that brings ``goal @ Rz(theta)`` nearest (in rotation
+    angle) to ``start``; 0 when the symmetry is none or ``goal`` is already the nearest."""
+    d = goal[:3, :3].T @ start[:3, :3]
+    # trace(Rz(theta)^T d) = cos(theta) a + sin(theta) b + c: the larger, the smaller the angle.
+    a, b = d[0, 0] + d[1, 1], d[1, 0] - d[0, 1]
+    if symmetry == SYMMETRY_CONTINUOUS:
+        return float(np.arctan2(b, a)) if np.hypot(a, b) > 1e-12 else 0.0
+    if symmetry < 2:
+        return 0.0
+    theta = 2 * np.pi * np.arange(symmetry) / symmetry
+    score = np.cos(theta) * a + np.sin(theta) * b
+    k = int(np.argmax(score))
+    # Ties (and rounding) keep the given goal.
+    return 0.0 if score[k] <= score[0] + 1e-12 else float(theta[k])
+
+
+def nearest_symmetric_goal(goal: np.ndarray, start: np.ndarray, symmetry: int) -> np.ndarray:
+    """``goal @ Rz(theta)`` for ``symmetric_yaw``'s theta (``goal`` itself when theta is 0)."""
+    theta = symmetric_yaw(goal, start, symmetry)
+    if theta == 0.0:
+        return goal
+    rz = np.eye(4)
+    rz[:3, :3] = axis_angle_matrix(np.array([0.0, 0.0, 1.0]), theta)
+    return goal @ rz
+
+
 def augment_sample(
     sample: dict[str, np.ndarray],
     rng: np.random.Generator,
@@ -261,7 +300,8 @@ def augment_sample(
     rot_max: float = np.pi,
     trans_max: float = 0.5,
 ) -> dict[str, np.ndarray]:
-    """Apply T0 to the action cloud and T1 to the anchor cloud; update the target and poses.
+    """Apply T0 to the action cloud and T1 to the anchor cloud; update the target and poses, the
+    target re-chosen among the sample's symmetric goals (module docstring).
     ``augmentation``: ``none``, ``yaw`` (both yaw) or ``se3`` (action SE(3), anchor yaw)."""
     if augmentation == "none":
         return dict(sample, T_gt=sample["T_star"])
@@ -271,9 +311,13 @@ def augment_sample(
     out = dict(sample)
     out["action_points"] = transform_points(t0, sample["action_points"])
     out["anchor_points"] = transform_points(t1, sample["anchor_points"])
-    out["T_gt"] = t1 @ sample["T_star"] @ np.linalg.inv(t0)
     out["T_action"] = t0 @ sample["T_action"]
-    out["T_next"] = t1 @ sample["T_next"]
+    t_next = t1 @ sample["T_next"]
+    out["T_next"] = nearest_symmetric_goal(t_next, out["T_action"], int(sample.get("symmetry", 1)))
+    if out["T_next"] is t_next:
+        out["T_gt"] = t1 @ sample["T_star"] @ np.linalg.inv(t0)
+    else:
+        out["T_gt"] = out["T_next"] @ np.linalg.inv(out["T_action"])
     out["T0"], out["T1"] = t0, t1
     return out
 
@@ -283,8 +327,8 @@ class KeyframeDataset(torch.utils.data.Dataset):
 
     ``__getitem__`` is deterministic given (seed, epoch, index); ``batch(indices, generator)`` draws the
     augmentations from a torch generator (used by the training loop). Items hold float32 tensors
-    ``action_points``, ``anchor_points``, ``action_rgb``, ``anchor_rgb``, int ``phase_index`` and float64
-    ``T_gt``, ``T_action``, ``T_next``.
+    ``action_points``, ``anchor_points``, ``action_rgb``, ``anchor_rgb``, int ``phase_index`` and
+    ``symmetry`` and float64 ``T_gt``, ``T_action``, ``T_next``.
     """
 
     def __init__(
@@ -316,6 +360,7 @@ class KeyframeDataset(torch.utils.data.Dataset):
         for k in ("T_gt", "T_action", "T_next"):
             out[k] = torch.from_numpy(np.ascontiguousarray(s[k], np.float64))
         out["phase_index"] = int(s["phase_index"])
+        out["symmetry"] = int(s.get("symmetry", 1))
         return out
 
     def __getitem__(self, i: int) -> dict[str, Any]:
@@ -337,5 +382,5 @@ def collate(items: Sequence[dict[str, Any]]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for k in items[0]:
         vals = [it[k] for it in items]
-        out[k] = torch.tensor(vals) if k == "phase_index" else torch.stack(vals)
+        out[k] = torch.tensor(vals) if isinstance(vals[0], int) else torch.stack(vals)
     return out

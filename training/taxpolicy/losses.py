@@ -14,6 +14,8 @@ invariant to that scale and the mean keeps gradient clipping independent of N an
 
 from __future__ import annotations
 
+import math
+
 import torch
 
 from taxpolicy.config import TrainConfig
@@ -61,11 +63,37 @@ def baseline_loss(out: dict[str, torch.Tensor], t_next_world: torch.Tensor, scal
     return {"trans": trans, "rot": rot, "loss": trans + rot.to(trans.dtype)}
 
 
-def pose_errors(t_pred: torch.Tensor, t_true: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """(B, 4, 4) poses -> rotation error in degrees (geodesic) and translation error in mm."""
+def _best_trace(rel: torch.Tensor, symmetry: torch.Tensor) -> torch.Tensor:
+    """max over the allowed theta of trace(Rz(theta)^T rel) = cos(theta) a + sin(theta) b + c."""
+    a = rel[:, 0, 0] + rel[:, 1, 1]
+    b = rel[:, 1, 0] - rel[:, 0, 1]
+    c = rel[:, 2, 2]
+    best = a + c
+    # Continuous (-1): the maximum over all theta; the error is then the angle between the z axes.
+    best = torch.where(symmetry == -1, torch.hypot(a, b) + c, best)
+    for n in torch.unique(symmetry[symmetry >= 2]).tolist():
+        theta = 2 * math.pi * torch.arange(n, dtype=rel.dtype) / n
+        traces = torch.cos(theta) * a[:, None] + torch.sin(theta) * b[:, None] + c[:, None]
+        best = torch.where(symmetry == n, traces.max(-1).values, best)
+    return best
+
+
+def pose_errors(
+    t_pred: torch.Tensor, t_true: torch.Tensor, symmetry: torch.Tensor | None = None
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """(B, 4, 4) poses -> rotation error in degrees (geodesic) and translation error in mm.
+
+    With ``symmetry`` (B,) ints (``taxpolicy.data``'s encoding: 1 none, n >= 2 n-fold, -1 continuous)
+    the rotation error is folded: the smallest error against any equivalent goal t_true @ Rz(theta)
+    about the goal TCP's own z axis. Such a turn leaves the TCP position alone, so the translation
+    error is the same either way."""
     t_pred, t_true = t_pred.double(), t_true.double()
     rel = t_true[:, :3, :3].transpose(-2, -1) @ t_pred[:, :3, :3]
-    cos = ((rel.diagonal(dim1=-2, dim2=-1).sum(-1) - 1) / 2).clamp(-1.0, 1.0)
+    if symmetry is None:
+        trace = rel.diagonal(dim1=-2, dim2=-1).sum(-1)
+    else:
+        trace = _best_trace(rel, torch.as_tensor(symmetry, dtype=torch.int64).reshape(-1))
+    cos = ((trace - 1) / 2).clamp(-1.0, 1.0)
     rot = torch.rad2deg(torch.arccos(cos))
     trans = 1000.0 * (t_pred[:, :3, 3] - t_true[:, :3, 3]).norm(dim=-1)
     return rot, trans

@@ -4,7 +4,8 @@
 in-memory samples (sample dicts or ``taxpolicy.data`` arrays) and writes ``out_dir/checkpoint.pt``
 (weights, optimiser state and the full config), ``out_dir/config.json`` and ``out_dir/metrics.csv``.
 Validation reports the rotation error (deg) and translation error (mm) of the predicted next TCP
-pose, T_hat @ T_action against T_next, overall and per phase, on un-augmented held-out samples.
+pose, T_hat @ T_action against T_next, overall and per phase, on un-augmented held-out samples; the
+rotation error both strict and folded over the phase's symmetric goals (``rot_deg_folded``).
 
 Determinism: on CPU a run is a pure function of the config seed (torch.manual_seed for the weights,
 a seeded torch.Generator for batch indices and augmentations, deterministic algorithms).
@@ -88,25 +89,30 @@ def evaluate(
     model: nn.Module, arrays: dict[str, np.ndarray], device: str | torch.device = "cpu", batch_size: int = 16
 ) -> dict[str, float]:
     """Mean rotation (deg) and translation (mm) errors of the predicted next TCP pose, overall and per
-    phase (``rot_deg_p{i}``/``trans_mm_p{i}``), un-augmented, in eval mode."""
+    phase (``rot_deg_p{i}``/``trans_mm_p{i}``), un-augmented, in eval mode; ``rot_deg_folded`` and
+    ``rot_deg_folded_p{i}`` take the nearest of the sample's symmetric goals (``pose_errors``)."""
     device = torch.device(device)
     was_training = model.training
     model.eval()
     ds = KeyframeDataset(arrays, "none")
-    rots, transs = [], []
+    rots, transs, folded = [], [], []
     for start in range(0, len(ds), batch_size):
         batch = ds.batch(range(start, min(start + batch_size, len(ds))))
         out = forward_batch(model, batch, device)
         r, t = pose_errors(out["T_tcp"].cpu(), batch["T_next"])
         rots.append(r)
         transs.append(t)
+        folded.append(pose_errors(out["T_tcp"].cpu(), batch["T_next"], batch["symmetry"])[0])
     model.train(was_training)
     rot, trans = torch.cat(rots).numpy(), torch.cat(transs).numpy()
+    rot_folded = torch.cat(folded).numpy()
     phases = arrays["phase_index"]
     res = {"rot_deg": float(rot.mean()), "trans_mm": float(trans.mean())}
+    res["rot_deg_folded"] = float(rot_folded.mean())
     for p in np.unique(phases):
         res[f"rot_deg_p{p}"] = float(rot[phases == p].mean())
         res[f"trans_mm_p{p}"] = float(trans[phases == p].mean())
+        res[f"rot_deg_folded_p{p}"] = float(rot_folded[phases == p].mean())
     return res
 
 
@@ -158,6 +164,7 @@ METRIC_FIELDS = [
     "train_trans_mm",
     "val_rot_deg",
     "val_trans_mm",
+    "val_rot_deg_folded",
 ]
 
 
@@ -223,7 +230,8 @@ def train(
         arrays_train, tcfg.augmentation, tcfg.seed, tcfg.action_rot_max, tcfg.translation_max
     )
     phase_ids = sorted(int(p) for p in np.unique(arrays_val["phase_index"])) if arrays_val is not None else []
-    fields = METRIC_FIELDS + [f"val_{m}_p{p}" for p in phase_ids for m in ("rot_deg", "trans_mm")]
+    per_phase = ("rot_deg", "trans_mm", "rot_deg_folded")
+    fields = METRIC_FIELDS + [f"val_{m}_p{p}" for p in phase_ids for m in per_phase]
     csv_path = out_dir / "metrics.csv"
     history: list[dict[str, float]] = []
     val: dict[str, float] = {}

@@ -5,12 +5,13 @@ use serde::{Deserialize, Serialize};
 /// Rotations about the goal TCP's own z (approach) axis that turn a phase's goal pose `G` into
 /// an equally good goal `G * Rz(theta)`.
 ///
-/// A turn qualifies when the action cloud (gripper plus held objects) lands on the same points
-/// (the gripper alone under a half turn), or when the task's geometry makes the turned goal as
-/// valid as the expert's (a top-down grasp of a cube under a quarter turn, a free-space lift of
-/// an object centred on the TCP axis under any yaw). The expert picks one of the equivalents
-/// (the one nearest its home yaw); training re-picks the one nearest the augmented start pose
-/// and validation folds errors over them.
+/// Two kinds of turn qualify: those under which the action cloud (gripper plus held objects)
+/// lands on the same points, so that no sample can tell the goals apart (the hand's half turn,
+/// with a held object only when it is centred on the TCP axis and half-turn symmetric too);
+/// and those between equally good goals the expert chooses among by its home yaw (the faces of
+/// a cube, a fixed world yaw where only the TCP position matters), which an augmented sample no
+/// longer shows. Training re-picks the equivalent nearest the augmented start pose and
+/// validation folds errors over them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GoalSymmetry {

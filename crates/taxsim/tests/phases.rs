@@ -11,15 +11,15 @@ fn expected(task: &str) -> Vec<(&'static str, GoalSymmetry)> {
         "pick_and_lift" => vec![
             ("pregrasp", Order(4)),
             ("grasp", Order(4)),
-            ("lift", Continuous),
-            ("final", Continuous),
+            ("lift", Order(2)),
+            ("final", Order(2)),
         ],
         "slide_block_to_target" => vec![("preslide", Order(2)), ("postslide", Order(2))],
         "pick_up_cup" => vec![("pregrasp", Order(2)), ("grasp", Order(2)), ("lift", Asym)],
         "take_umbrella_out_of_umbrella_stand" => vec![
             ("pregasp", Order(2)),
             ("grasp", Order(2)),
-            ("lift", Continuous),
+            ("lift", Order(2)),
         ],
         "put_knife_on_chopping_board" => vec![
             ("pregrasp", Order(2)),
@@ -70,40 +70,29 @@ fn every_phase_declares_its_symmetry() {
 }
 
 #[test]
-fn symmetry_never_outlives_an_off_axis_hold() {
-    // A held object breaks every symmetry unless it is centred on the TCP axis; the three
-    // tasks whose held object is (a cube, the umbrella) or that hold nothing (reach_target's
-    // action object is the visual target) are the only ones allowed a symmetry while holding.
-    let centred = [
-        "reach_target",
-        "pick_and_lift",
-        "take_umbrella_out_of_umbrella_stand",
-    ];
+fn held_objects_allow_at_most_the_hands_half_turn() {
+    // A held object breaks every turn unless it is centred on the TCP axis (pick_and_lift's
+    // cube, the umbrella); then only the hand's half turn leaves the cloud as it was.
+    // reach_target's action object is the visual target, not held.
+    let centred = ["pick_and_lift", "take_umbrella_out_of_umbrella_stand"];
     for task in tasks::all() {
         for p in task.phases() {
-            let gripper_only = p.action_objects.is_empty();
-            if !gripper_only && !centred.contains(&task.name()) {
-                assert_eq!(
-                    p.symmetry,
-                    Some(Asym),
-                    "{} {}: holds {:?} off the TCP axis",
-                    task.name(),
-                    p.name,
-                    p.action_objects
-                );
-            }
-            if gripper_only {
-                // The gripper alone is always half-turn symmetric: every gripper-only goal
-                // declares at least that.
-                assert!(
-                    matches!(p.symmetry, Some(Order(n)) if n % 2 == 0)
-                        || p.symmetry == Some(Continuous),
-                    "{} {}: {:?}",
-                    task.name(),
-                    p.name,
-                    p.symmetry
-                );
-            }
+            let held = !p.action_objects.is_empty() && task.name() != "reach_target";
+            let allowed: &[GoalSymmetry] = if !held {
+                &[Order(2), Order(4), Continuous]
+            } else if centred.contains(&task.name()) {
+                &[Order(2)]
+            } else {
+                &[Asym]
+            };
+            let s = p.symmetry.unwrap();
+            assert!(
+                allowed.contains(&s),
+                "{} {}: {s:?} with {:?} in the action cloud",
+                task.name(),
+                p.name,
+                p.action_objects
+            );
         }
     }
 }

@@ -40,17 +40,19 @@ impl Task for PickAndLift {
     }
 
     fn phases(&self) -> Vec<PhaseSpec> {
-        // Above and at the cube: quarter turns (a top-down grasp of a cube from either pair
-        // of faces, the expert's choice). Holding it: any yaw, as the cube hangs centred on the
-        // TCP axis, the lift is straight up in free space (distractors at least 10 cm away)
-        // and the success cone is round.
+        // Above and at the cube: quarter turns (a top-down grasp of the cube from either pair
+        // of faces; the expert takes the one nearest its home yaw). Holding it: half turns
+        // only, under which hand and cube (centred on the TCP axis) look the same. The round
+        // success cone would accept any yaw, but other yaws are told apart by the cloud, and a
+        // twist on the straight-line lift is often infeasible for the arm (lift and final
+        // turned 180 degrees: 4 of 10 seeds succeed; the fold picks the untwisted goal).
         vec![
             PhaseSpec::new("pregrasp", &[], true, false).with_symmetry(GoalSymmetry::Order(4)),
             PhaseSpec::new("grasp", &[], false, false).with_symmetry(GoalSymmetry::Order(4)),
             PhaseSpec::new("lift", &["pick_and_lift_target"], false, true)
-                .with_symmetry(GoalSymmetry::Continuous),
+                .with_symmetry(GoalSymmetry::Order(2)),
             PhaseSpec::new("final", &["pick_and_lift_target"], false, true)
-                .with_symmetry(GoalSymmetry::Continuous),
+                .with_symmetry(GoalSymmetry::Order(2)),
         ]
     }
 

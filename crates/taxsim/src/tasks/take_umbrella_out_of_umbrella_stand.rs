@@ -95,14 +95,15 @@ impl Task for TakeUmbrellaOutOfUmbrellaStand {
 
     fn phases(&self) -> Vec<PhaseSpec> {
         // "pregasp" is the TAX-Pose authors' spelling.
-        // Above and at the handle: half turns (the bar and the hand are both half-turn
-        // symmetric). Held on its axis, the round umbrella lifts out of the stand at any yaw
-        // (the handle bar is above the stand's walls).
+        // Half turns throughout: the handle bar and the hand are both half-turn symmetric, and
+        // the umbrella, held on its axis, is round below the bar. Other yaws of the lift are
+        // told apart by the bar and are no equally good goals: a twist on the straight-line
+        // lift is often infeasible for the arm (turned 90 degrees: 7 of 10 seeds succeed).
         vec![
             PhaseSpec::new("pregasp", &[], true, false).with_symmetry(GoalSymmetry::Order(2)),
             PhaseSpec::new("grasp", &[], false, false).with_symmetry(GoalSymmetry::Order(2)),
             PhaseSpec::new("lift", &["umbrella"], false, true)
-                .with_symmetry(GoalSymmetry::Continuous),
+                .with_symmetry(GoalSymmetry::Order(2)),
         ]
     }
 
