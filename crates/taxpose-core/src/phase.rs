@@ -98,6 +98,12 @@ mod tests {
         assert!(!json.contains("symmetry"), "{json}");
         let back: PhaseSpec = serde_json::from_str(&json).unwrap();
         assert_eq!(back, old);
+        // The encoding docs/episode-format.md describes.
+        let json =
+            serde_json::to_string(&old.clone().with_symmetry(GoalSymmetry::Order(4))).unwrap();
+        assert!(json.ends_with(r#","symmetry":{"order":4}}"#), "{json}");
+        let json = serde_json::to_string(&GoalSymmetry::Continuous).unwrap();
+        assert_eq!(json, r#""continuous""#);
         for s in [
             GoalSymmetry::None,
             GoalSymmetry::Order(4),
