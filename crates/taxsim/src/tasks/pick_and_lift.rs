@@ -3,7 +3,7 @@
 
 use nalgebra::{Isometry3, Vector3};
 use rand_chacha::ChaCha8Rng;
-use taxpose_core::PhaseSpec;
+use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec, COLORS};
@@ -40,11 +40,19 @@ impl Task for PickAndLift {
     }
 
     fn phases(&self) -> Vec<PhaseSpec> {
+        // Above and at the cube: quarter turns (a top-down grasp of the cube from either pair
+        // of faces; the expert takes the one nearest its home yaw). Holding it: half turns
+        // only, under which hand and cube (centred on the TCP axis) look the same. The round
+        // success cone would accept any yaw, but other yaws are told apart by the cloud, and a
+        // twist on the straight-line lift is often infeasible for the arm (lift and final
+        // turned 180 degrees: 4 of 10 seeds succeed; the fold picks the untwisted goal).
         vec![
-            PhaseSpec::new("pregrasp", &[], true, false),
-            PhaseSpec::new("grasp", &[], false, false),
-            PhaseSpec::new("lift", &["pick_and_lift_target"], false, true),
-            PhaseSpec::new("final", &["pick_and_lift_target"], false, true),
+            PhaseSpec::new("pregrasp", &[], true, false).with_symmetry(GoalSymmetry::Order(4)),
+            PhaseSpec::new("grasp", &[], false, false).with_symmetry(GoalSymmetry::Order(4)),
+            PhaseSpec::new("lift", &["pick_and_lift_target"], false, true)
+                .with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("final", &["pick_and_lift_target"], false, true)
+                .with_symmetry(GoalSymmetry::Order(2)),
         ]
     }
 

@@ -10,7 +10,7 @@
 
 use nalgebra::{Isometry3, Vector3};
 use rand_chacha::ChaCha8Rng;
-use taxpose_core::PhaseSpec;
+use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec, TABLE_TOP_Z};
@@ -95,10 +95,15 @@ impl Task for TakeUmbrellaOutOfUmbrellaStand {
 
     fn phases(&self) -> Vec<PhaseSpec> {
         // "pregasp" is the TAX-Pose authors' spelling.
+        // Half turns throughout: the handle bar and the hand are both half-turn symmetric, and
+        // the umbrella, held on its axis, is round below the bar. Other yaws of the lift are
+        // told apart by the bar and are no equally good goals: a twist on the straight-line
+        // lift is often infeasible for the arm (turned 90 degrees: 7 of 10 seeds succeed).
         vec![
-            PhaseSpec::new("pregasp", &[], true, false),
-            PhaseSpec::new("grasp", &[], false, false),
-            PhaseSpec::new("lift", &["umbrella"], false, true),
+            PhaseSpec::new("pregasp", &[], true, false).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("grasp", &[], false, false).with_symmetry(GoalSymmetry::Order(2)),
+            PhaseSpec::new("lift", &["umbrella"], false, true)
+                .with_symmetry(GoalSymmetry::Order(2)),
         ]
     }
 
