@@ -2,10 +2,11 @@
 
 For each evaluation scene seed (``1_000_000 + SEED + i``, the scenes ``taxpolicy eval`` uses) the expert
 solves the task in memory; its keyframe samples are fed to the model, phase by phase, exactly as at
-training time. Reported per phase: the mean rotation (deg) and translation (mm) error of the predicted
-next TCP pose; and for phase 0 the **right-object rate**: the fraction of scenes where the object nearest
-the predicted TCP position is the object nearest the expert's (the target, not a distractor of the same
-shape). Objects are the anchor cloud's points of kind ``object``, by label, compared by centroid.
+training time. Reported per phase: the mean rotation error (deg; strict, and folded over the phase's
+goal symmetry) and translation error (mm) of the predicted next TCP pose; and for phase 0 the
+**right-object rate**: the fraction of scenes where the object nearest the predicted TCP position is
+the object nearest the expert's (the target, not a distractor of the same shape). Objects are the
+anchor cloud's points of kind ``object``, by label, compared by centroid.
 
 Unlike validation error on held-out demos, these scenes are the evaluation's own, so a low right-object
 rate here explains rollouts that go for the wrong object.
@@ -39,9 +40,16 @@ def nearest_object(position: np.ndarray, points: np.ndarray, labels: np.ndarray,
     return best
 
 
-def rotation_deg(a: np.ndarray, b: np.ndarray) -> float:
-    cos = (np.trace(a[:3, :3].T @ b[:3, :3]) - 1.0) / 2.0
-    return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+def pose_error(pred: np.ndarray, true: np.ndarray, symmetry: int) -> tuple[float, float, float]:
+    """(strict rotation deg, symmetry-folded rotation deg, translation mm) of one predicted pose."""
+    import torch
+
+    from taxpolicy.losses import pose_errors
+
+    p, t = torch.from_numpy(pred[None]), torch.from_numpy(true[None])
+    rot, trans = pose_errors(p, t)
+    folded, _ = pose_errors(p, t, torch.tensor([symmetry]))
+    return float(rot[0]), float(folded[0]), float(trans[0])
 
 
 def diagnose(
@@ -53,6 +61,7 @@ def diagnose(
     n_phases = int(model.cfg.n_phases)
     use_rgb = bool(getattr(model.cfg, "use_rgb", False))
     rot: dict[int, list[float]] = {}
+    folded: dict[int, list[float]] = {}
     trans: dict[int, list[float]] = {}
     right, scored, skipped = 0, 0, []
     names: list[str] = []
@@ -77,8 +86,10 @@ def diagnose(
             t_hat = model.predict(s["action_points"], s["anchor_points"], k, n_phases, *rgb)
             pred = t_hat @ np.asarray(s["T_action"], np.float64)
             true = np.asarray(s["T_next"], np.float64)
-            rot.setdefault(k, []).append(rotation_deg(pred, true))
-            trans.setdefault(k, []).append(1000.0 * float(np.linalg.norm(pred[:3, 3] - true[:3, 3])))
+            r, f, t = pose_error(pred, true, int(s.get("symmetry", 1)))
+            rot.setdefault(k, []).append(r)
+            folded.setdefault(k, []).append(f)
+            trans.setdefault(k, []).append(t)
             if k == 0 and objects:
                 pts, labs = np.asarray(s["anchor_points"]), np.asarray(s["anchor_labels"])
                 want = nearest_object(true[:3, 3], pts, labs, objects)
@@ -90,6 +101,7 @@ def diagnose(
     phases = {
         (names[k] if k < len(names) else str(k)): {
             "rot_deg": float(np.mean(rot[k])),
+            "rot_deg_folded": float(np.mean(folded[k])),
             "trans_mm": float(np.mean(trans[k])),
             "samples": len(rot[k]),
         }
@@ -108,7 +120,10 @@ def diagnose(
 def format_diagnosis(d: dict[str, Any]) -> str:
     lines = [f"{d['task']}: {d['scenes']} expert scenes (seeds {d['seeds']})"]
     for name, p in d["phases"].items():
-        lines.append(f"  {name:<12} {p['trans_mm']:7.1f} mm {p['rot_deg']:7.1f} deg ({p['samples']} samples)")
+        lines.append(
+            f"  {name:<12} {p['trans_mm']:7.1f} mm {p['rot_deg']:7.1f} deg "
+            f"(folded {p['rot_deg_folded']:.1f}) ({p['samples']} samples)"
+        )
     r = d["right_object"]
     if r["scored"]:
         lines.append(f"  right object in phase 0: {r['right']}/{r['scored']} = {100 * r['rate']:.1f}%")

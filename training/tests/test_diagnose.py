@@ -49,7 +49,7 @@ def test_right_object_rate_of_a_perfect_and_a_shifted_predictor():
     d = diagnose(Replay(samples), "reach_target", seeds, IMG, progress=False)
     assert d["scenes"] == 3 and d["right_object"] == {"right": 3, "scored": 3, "rate": 1.0}
     (phase,) = d["phases"].values()
-    assert phase["samples"] == 3 and phase["trans_mm"] < 1e-6 and phase["rot_deg"] < 1e-3
+    assert phase["samples"] == 3 and phase["trans_mm"] < 1e-6 and phase["rot_deg_folded"] <= phase["rot_deg"] < 1e-3
     # 1 m off along x lands nearer another object (or none of them) in no scene that keeps the target
     shifted = diagnose(Replay(samples, np.array([0.0, 0.0, 1.0])), "reach_target", seeds, IMG, progress=False)
     assert abs(next(iter(shifted["phases"].values()))["trans_mm"] - 1000.0) < 1e-3

@@ -23,10 +23,11 @@ def test_overfits_four_samples(tmp_path):
     """4 synthetic samples (2 demos x 2 phases), no augmentation, 500 steps: the next-TCP error falls
     at least 20x from the untrained model's and ends under 5 mm / 2 deg.
 
-    Measured spread (training seeds 0-4, 1 and 2 torch threads, this machine class): the untrained
-    model is 180-213 mm / 79-159 deg off, the trained one 1.57-2.27 mm / 0.39-0.69 deg, i.e. an
-    80-140x fall. The bounds leave a 2.2x (translation) and 2.9x (rotation) margin over the worst
-    run; torch picks its vector kernels per CPU, so the last digits differ between machines."""
+    Measured spread on this machine class (training seeds 0-4 with one torch thread, seed 1 with
+    two): the untrained model is 180-213 mm / 79-159 deg off, the trained one 1.27-2.27 mm /
+    0.39-0.87 deg, a 79x or larger fall. The bounds leave a 2.2x (translation) and 2.3x (rotation)
+    margin over the worst run and a 4x margin on the fall; torch picks its vector kernels per CPU,
+    so the last digits differ between machines."""
     cfg = tiny_config(n_points=64, steps=500, lr=2e-3)
     samples = synthetic_samples(2, seed=0)
     arrays = result_arrays(cfg, samples)
