@@ -6,6 +6,7 @@
 //! success conditions.
 
 pub mod camera;
+pub mod cli;
 pub mod convert;
 pub mod demos;
 pub mod env;
