@@ -26,7 +26,7 @@ pub const EXIT_ERROR: u8 = 2;
 /// Exit code of `replay` when the re-simulation diverges from the log.
 pub const EXIT_MISMATCH: u8 = 1;
 /// Exit code when stdout is closed under us (`taxsim tasks | head -1`): the shell's code for a
-/// writer killed by SIGPIPE, which is what a C tool would report.
+/// writer killed by SIGPIPE, as a C tool would report it.
 pub const EXIT_BROKEN_PIPE: u8 = 128 + 13;
 
 #[derive(Parser)]
@@ -355,6 +355,7 @@ mod tests {
         assert_eq!(e.exit_code(), 0);
         // argv[0]'s file name becomes the usage's binary name, which is why the Python
         // console script passes "taxsim" as argv[0].
+        assert!(e.to_string().contains("Usage: python <COMMAND>"), "{e}");
         let e = match Cli::try_parse_from(["taxsim", "--help"]) {
             Err(e) => e,
             Ok(_) => panic!("--help parsed as a command"),
