@@ -208,3 +208,6 @@ def generate_demos(
     images: bool = True,
 ) -> list[str]:
     """Paths of `episodes` successful expert demos written as MCAP files."""
+
+def taxsim_main(argv: list[str]) -> int:
+    """Runs the `taxsim` command line (argv[0] is the program name) and returns its exit code."""

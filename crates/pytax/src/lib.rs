@@ -4,6 +4,7 @@
 use pyo3::prelude::*;
 
 mod arrays;
+mod cli;
 mod episode;
 mod errors;
 mod geometry;
@@ -31,5 +32,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::tasks, m)?)?;
     m.add_function(wrap_pyfunction!(sim::run_expert, m)?)?;
     m.add_function(wrap_pyfunction!(sim::generate_demos, m)?)?;
+    m.add_function(wrap_pyfunction!(cli::taxsim_main, m)?)?;
     Ok(())
 }
