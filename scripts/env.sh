@@ -12,7 +12,8 @@ export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$TAXPOLICY_CACHE/target}"
 export MATURIN_NO_INSTALL_RUST=1
 mkdir -p "$TAXPOLICY_CACHE"
 
-log() { printf '\033[1m[taxpolicy]\033[0m %s\n' "$*" >&2; }
+# The time stamp lets a log show how long each set-up stage took.
+log() { printf '\033[1m[taxpolicy %s]\033[0m %s\n' "$(date +%H:%M:%S)" "$*" >&2; }
 
 ensure_venv() {
   local req="$REPO_ROOT/requirements/dev.txt"
@@ -32,8 +33,10 @@ ensure_venv() {
   export PYO3_PYTHON="$VENV/bin/python"
 }
 
+# The wheel also carries the `taxsim` command (a console script of pytax), so this is the only
+# Rust build of the set-up.
 build_pytax() {
-  log "building pytax (release; cached in $CARGO_TARGET_DIR)"
+  log "building pytax and the taxsim command (release; cached in $CARGO_TARGET_DIR)"
   local out="$TAXPOLICY_CACHE/wheels"
   rm -rf "$out"
   (cd "$REPO_ROOT" && maturin build --release --locked --quiet --interpreter "$VENV/bin/python" --out "$out" >&2)
@@ -46,17 +49,8 @@ install_training() {
   rm -rf "$REPO_ROOT/training/build"
 }
 
-build_taxsim() {
-  log "building the taxsim command (release)"
-  (cd "$REPO_ROOT" && cargo build --release --locked --quiet -p taxsim --bin taxsim)
-  # The venv's bin is on PATH for the scripts; a link there makes `taxsim` available once the
-  # venv is activated.
-  ln -sfn "$CARGO_TARGET_DIR/release/taxsim" "$VENV/bin/taxsim"
-}
-
 setup_all() {
   ensure_venv
   build_pytax
-  build_taxsim
   install_training
 }
