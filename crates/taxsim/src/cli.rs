@@ -6,9 +6,10 @@
 //! errors itself and returns the exit code; it never exits the process.
 
 use std::ffi::OsString;
-use std::io::{self, Write};
+use std::io::{self, IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -220,6 +221,9 @@ fn list_tasks(out: &mut impl Write) -> Result<u8, CliError> {
     Ok(0)
 }
 
+/// How often a run whose stderr is not a terminal prints a progress line.
+const LOG_INTERVAL: Duration = Duration::from_secs(30);
+
 fn demos(req: &DemoRequest, out: &mut impl Write) -> Result<u8, CliError> {
     let bar = ProgressBar::new(req.episodes as u64);
     bar.set_style(ProgressStyle::with_template(
@@ -227,7 +231,31 @@ fn demos(req: &DemoRequest, out: &mut impl Write) -> Result<u8, CliError> {
     )?);
     bar.set_message(req.task.clone());
     let t0 = Instant::now();
-    let report = generate_demos(req, &|n| bar.set_position(n as u64))?;
+    // indicatif draws nothing when stderr is not a terminal (a log file, CI), so a captured run
+    // gets a plain progress line at most every LOG_INTERVAL instead.
+    let captured = !io::stderr().is_terminal();
+    let last_line = Mutex::new(Instant::now());
+    let report = generate_demos(req, &|n| {
+        bar.set_position(n as u64);
+        if captured {
+            let Ok(mut last) = last_line.lock() else {
+                return;
+            };
+            if last.elapsed() >= LOG_INTERVAL || n == req.episodes {
+                *last = Instant::now();
+                let secs = t0.elapsed().as_secs_f64();
+                let eta = secs / n as f64 * req.episodes.saturating_sub(n) as f64;
+                // A closed stderr must not stop the demos (eprintln! would panic).
+                let _ = writeln!(
+                    io::stderr(),
+                    "[demos {}] {n}/{} demos | {:.1} demos/min | elapsed {secs:.0} s | ETA {eta:.0} s",
+                    req.task,
+                    req.episodes,
+                    n as f64 / secs.max(1e-9) * 60.0
+                );
+            }
+        }
+    })?;
     bar.finish();
     let secs = t0.elapsed().as_secs_f64();
     let bytes: u64 = report

@@ -34,6 +34,9 @@ fn demos_info_and_replay_match() {
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("wrote 2 demos"), "{stdout}");
+    // stderr is a pipe here, not a terminal: the plain progress line replaces the bar.
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("[demos push_button] 2/2 demos"), "{stderr}");
     let file = dir.join("push_button_seed000003.mcap");
     let info = taxsim().arg("info").arg(&file).output().unwrap();
     let text = String::from_utf8_lossy(&info.stdout);
