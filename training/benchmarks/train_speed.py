@@ -1,16 +1,25 @@
 """Training steps per second and batch-1 inference latency of the ``cpu`` and ``paper`` configs on
-random data. Usage: python training/benchmarks/train_speed.py [--configs cpu paper] [--threads N]."""
+random data, under deterministic algorithms as ``taxpolicy.train`` runs them.
+
+Usage: python training/benchmarks/train_speed.py [--configs cpu paper] [--threads N] [--rgb]
+[--steps S] [--repeats R] [--split] [--set model.FIELD=VALUE ...]
+
+``--split`` also times forward (model + loss) and backward + Adam separately; ``--set`` overrides
+config fields (JSON values, e.g. ``--set model.rgb_edges=true``).
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import time
+from typing import Any
 
 import numpy as np
 import torch
 
-from taxpolicy.config import get_config
+from taxpolicy.config import Config, get_config
 from taxpolicy.data import KeyframeDataset
 from taxpolicy.model import build_model
 from taxpolicy.model.heads import phase_onehot
@@ -35,8 +44,18 @@ def random_arrays(n_samples: int, n_points: int, n_phases: int, seed: int = 0) -
     }
 
 
-def bench(name: str, train_steps: int, infer_runs: int) -> dict[str, float]:
-    cfg = get_config(name)
+def apply_overrides(cfg: Config, overrides: list[str]) -> Config:
+    d = cfg.to_dict()
+    for item in overrides:
+        key, _, value = item.partition("=")
+        section, _, name = key.partition(".")
+        if section not in ("model", "data", "train") or not name:
+            raise ValueError(f"--set expects SECTION.FIELD=VALUE, got {item!r}")
+        d[section][name] = json.loads(value)
+    return Config.from_dict(d)
+
+
+def bench(cfg: Config, train_steps: int, infer_runs: int, split: bool) -> dict[str, Any]:
     cfg.model.n_phases = 3
     torch.manual_seed(0)
     model = build_model(cfg.model)
@@ -45,58 +64,106 @@ def bench(name: str, train_steps: int, infer_runs: int) -> dict[str, float]:
     optim = torch.optim.Adam(model.parameters(), lr=cfg.train.lr)
     gen = torch.Generator().manual_seed(0)
     dev = torch.device("cpu")
+    fwd_ms: list[float] = []
+    bwd_ms: list[float] = []
 
     def step() -> None:
         idx = torch.randint(0, len(ds), (cfg.train.batch_size,), generator=gen).tolist()
         batch = ds.batch(idx, gen)
+        t0 = time.perf_counter()
         loss = compute_loss(model, forward_batch(model, batch, dev), batch, cfg)["loss"]
+        t1 = time.perf_counter()
         optim.zero_grad()
         loss.backward()
         optim.step()
+        if split:
+            fwd_ms.append(1000 * (t1 - t0))
+            bwd_ms.append(1000 * (time.perf_counter() - t1))
 
     model.train()
     step()  # warm-up
-    t0 = time.perf_counter()
+    fwd_ms.clear()
+    bwd_ms.clear()
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(train_steps):
         step()
     steps_per_s = train_steps / (time.perf_counter() - t0)
+    cpu_ms = 1000 * (time.process_time() - c0) / train_steps
 
     model.eval()
     x = torch.from_numpy(arrays["action_points"][:1])
     y = torch.from_numpy(arrays["anchor_points"][:1])
     ph = phase_onehot(torch.tensor([0]), 3)
+    rgb = [torch.from_numpy(arrays[k][:1]) for k in ("action_rgb", "anchor_rgb")] if cfg.model.use_rgb else []
     times = []
     with torch.inference_mode():
-        model(x, y, ph)
+        model(x, y, ph, *rgb)
         for _ in range(infer_runs):
             t = time.perf_counter()
-            model(x, y, ph)
+            model(x, y, ph, *rgb)
             times.append(1000 * (time.perf_counter() - t))
-    return {
-        "params_M": sum(p.numel() for p in model.parameters()) / 1e6,
+    out: dict[str, Any] = {
+        "params": sum(p.numel() for p in model.parameters()),
         "train_steps_per_s": steps_per_s,
+        "train_cpu_ms": cpu_ms,
         "infer_ms_median": statistics.median(times),
         "infer_ms_p90": float(np.percentile(times, 90)),
     }
+    if split:
+        out["fwd_ms"] = statistics.median(fwd_ms)
+        out["bwd_ms"] = statistics.median(bwd_ms)
+    return out
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--configs", nargs="+", default=["cpu", "paper"])
     p.add_argument("--threads", type=int, default=None)
+    p.add_argument("--rgb", action="store_true", help="turn on model.use_rgb (RGB fusion)")
+    p.add_argument("--steps", type=int, default=None, help="timed training steps for every config")
     p.add_argument("--cpu-steps", type=int, default=20)
     p.add_argument("--paper-steps", type=int, default=3)
+    p.add_argument("--repeats", type=int, default=1, help="run each config this many times")
+    p.add_argument("--split", action="store_true", help="also time forward and backward + Adam")
+    p.add_argument("--set", nargs="*", default=[], metavar="SECTION.FIELD=VALUE")
+    p.add_argument(
+        "--nondeterministic", action="store_true", help="leave torch's deterministic algorithms off"
+    )
+    p.add_argument(
+        "--no-fill",
+        action="store_true",
+        help="deterministic algorithms without filling every new tensor with NaN "
+        "(torch.utils.deterministic.fill_uninitialized_memory = False)",
+    )
     args = p.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch = config batch size")
+    if not args.nondeterministic:
+        torch.use_deterministic_algorithms(True)
+        torch.utils.deterministic.fill_uninitialized_memory = not args.no_fill  # type: ignore[attr-defined]
+    mode = "off" if args.nondeterministic else "on" + (", no NaN fill" if args.no_fill else "")
+    print(
+        f"torch {torch.__version__}, {torch.get_num_threads()} threads, deterministic algorithms {mode}, "
+        "batch = config batch size"
+    )
     for name in args.configs:
-        steps = args.cpu_steps if name == "cpu" else args.paper_steps
-        r = bench(name, steps, 50 if name == "cpu" else 10)
-        print(
-            f"{name:>5}: {r['params_M']:.2f} M params, {r['train_steps_per_s']:.2f} train steps/s, "
-            f"batch-1 inference {r['infer_ms_median']:.1f} ms median (p90 {r['infer_ms_p90']:.1f} ms)"
-        )
+        steps = args.steps or (args.cpu_steps if name == "cpu" else args.paper_steps)
+        for _ in range(args.repeats):
+            cfg = get_config(name)
+            cfg.model.use_rgb = cfg.model.use_rgb or args.rgb
+            cfg = apply_overrides(cfg, args.set)
+            r = bench(cfg, steps, 50 if name == "cpu" else 10, args.split)
+            line = (
+                f"{name:>5}{' rgb' if cfg.model.use_rgb else ''}: {r['params']:,} params, "
+                f"{r['train_steps_per_s']:.2f} train steps/s ({1000 / r['train_steps_per_s']:.0f} ms/step, "
+                f"{r['train_cpu_ms']:.0f} ms CPU time/step)"
+            )
+            if args.split:
+                line += f" [fwd {r['fwd_ms']:.0f} ms, bwd+adam {r['bwd_ms']:.0f} ms median]"
+            line += (
+                f", batch-1 inference {r['infer_ms_median']:.1f} ms median (p90 {r['infer_ms_p90']:.1f} ms)"
+            )
+            print(line, flush=True)
 
 
 if __name__ == "__main__":
