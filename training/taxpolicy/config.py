@@ -3,12 +3,25 @@
 Two presets:
 
 * ``paper``: the authors' RLBench values (reference/taxpose-facts.md 1.2-1.11): 512 points, k = 20,
-  DGCNN 64-64-128-256 with [x_j, x_i] edges, emb 512, one cross block of 4 heads with FFN 1024,
+  DGCNN 64-64-128-256 with [x_j, x_i] edges stacked on the edge tensor (DCP's layout), emb 512, one
+  cross block of 4 heads with FFN 1024 and DCP's LayerNorm, late RGB fusion PointNet([515, 1030, 2060]),
   heads PointNet([512,256,128,64]) / PointNet([512,64,64,64,128,512]), Adam lr 1e-4 constant, batch 8,
   1.25 M steps, SE(3) augmentation, coordinates in metres (no scaling).
-* ``cpu``: the measured fast configuration (reference/training-spike-notes.md): 256 points, k = 12,
-  DGCNN 32-32-64-128 with [x_j - x_i, x_i] edges, emb 128, 4 heads, FFN 256, batch 8, Adam lr 1e-3 with
-  cosine decay and a 30-step warm-up, grad clip 5, yaw+translation augmentation, coordinates x10.
+* ``cpu``: a fast configuration for a few CPU cores. The sizes are the measured ones of
+  reference/training-spike-notes.md config (d): 256 points, k = 12, DGCNN widths 32-32-64-128 with
+  [x_j - x_i, x_i] edges, emb 128, 4 heads, FFN 256, batch 8, Adam lr 1e-3 with cosine decay and a
+  30-step warm-up, grad clip 5, yaw+translation augmentation, coordinates x10. Since issue 14 the
+  encoder is the ``edgeconv`` DGCNN layout (EdgeConv layers on pooled per-point features, BN after the
+  neighbour max, see ``model.dgcnn``) instead of DCP's edge-tensor stack, the transformer uses torch's
+  fused LayerNorm and scaled-dot-product attention, and the late RGB fusion MLP has one hidden layer of
+  128 (the ``paper`` ratio, 2x and 4x of emb + 3, made it the largest part of the model). With
+  ``use_rgb`` a training step takes about half the time of the preset before (1 thread,
+  benchmarks/train_speed.py); the two transformers are now about 2/3 of it. RGB early fusion
+  (``rgb_edges``) is off; it costs no measurable time.
+
+``ModelConfig``'s defaults are the ``cpu`` sizes, but the kernel/layout fields (``dgcnn_layout``,
+``layer_norm``, ``fused_attention``, ``rgb_edges``) default to the behaviour from before they existed, so
+that checkpoints whose saved config lacks them rebuild the model they were trained with.
 """
 
 from __future__ import annotations
@@ -21,6 +34,8 @@ from typing import Any
 
 ARCHS = ("taxpose", "baseline")
 EDGE_MODES = ("cat", "rel")
+LAYER_NORMS = ("dcp", "native")
+DGCNN_LAYOUTS = ("dcp", "edgeconv")
 AUGMENTATIONS = ("none", "yaw", "se3")
 SCHEDULES = ("constant", "cosine")
 
@@ -38,13 +53,19 @@ class ModelConfig:
     n_blocks: int = 1
     residual_widths: tuple[int, ...] = (64, 32)
     weight_widths: tuple[int, ...] = (64, 64)
-    rgb_widths: tuple[int, ...] = (262, 524)  # hidden widths of the late-fusion PointNet
+    rgb_widths: tuple[int, ...] = (128,)  # hidden widths of the late-fusion PointNet
     use_rgb: bool = False
     n_phases: int = 1  # one-hot length: the task's phase count (no fixed cap)
     coord_scale: float = 10.0  # coordinates are multiplied by this inside the model
     softmax_temperature: float = 0.1
     residual_on: bool = True
     baseline_hidden: tuple[int, ...] = (256, 128)
+    # Kernel and fusion options. Their defaults are the behaviour of checkpoints written before the
+    # fields existed (so those load unchanged); the presets set them explicitly.
+    dgcnn_layout: str = "dcp"  # "dcp": layers stacked on the edges (authors); "edgeconv": see model.dgcnn
+    layer_norm: str = "dcp"  # "dcp": (x - mean) / (std + eps) (authors); "native": torch's F.layer_norm
+    fused_attention: bool = False  # scaled_dot_product_attention where the probabilities are unused
+    rgb_edges: bool = False  # with use_rgb: early fusion, DGCNN edges built from [xyz, rgb]
 
 
 @dataclass
@@ -96,6 +117,10 @@ class Config:
             raise ValueError(f"model.arch must be one of {ARCHS}, got {m.arch!r}")
         if m.edge_mode not in EDGE_MODES:
             raise ValueError(f"model.edge_mode must be one of {EDGE_MODES}, got {m.edge_mode!r}")
+        if m.dgcnn_layout not in DGCNN_LAYOUTS:
+            raise ValueError(f"model.dgcnn_layout must be one of {DGCNN_LAYOUTS}, got {m.dgcnn_layout!r}")
+        if m.layer_norm not in LAYER_NORMS:
+            raise ValueError(f"model.layer_norm must be one of {LAYER_NORMS}, got {m.layer_norm!r}")
         if t.augmentation not in AUGMENTATIONS:
             raise ValueError(f"train.augmentation must be one of {AUGMENTATIONS}, got {t.augmentation!r}")
         if t.schedule not in SCHEDULES:
@@ -146,8 +171,10 @@ class Config:
 
 
 def cpu_config() -> Config:
-    """The measured fast CPU configuration (training-spike-notes.md, config (d))."""
-    return Config(name="cpu").validate()
+    """The fast CPU configuration: training-spike-notes.md config (d) with the issue-14 encoder,
+    transformer kernels and RGB fusion width."""
+    model = ModelConfig(dgcnn_layout="edgeconv", layer_norm="native", fused_attention=True)
+    return Config(name="cpu", model=model).validate()
 
 
 def paper_config() -> Config:

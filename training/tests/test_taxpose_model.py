@@ -6,6 +6,7 @@ import torch
 from _taxpose_tiny import tiny_config
 
 from taxpolicy.model import GripperBaseline, TaxPoseModel, build_model, load_checkpoint
+from taxpolicy.model.dgcnn import knn_graph
 from taxpolicy.model.heads import phase_onehot
 from taxpolicy.synthetic import synthetic_samples
 from taxpolicy.train import evaluate, train
@@ -59,6 +60,40 @@ def test_rgb_late_fusion_uses_colour():
     assert not torch.allclose(a, b)
     with pytest.raises(ValueError):
         model(x, y, ph)
+
+
+@pytest.mark.parametrize("layout", ["dcp", "edgeconv"])
+def test_rgb_early_fusion_encoder_tells_colours_apart(layout):
+    """With rgb_edges the DGCNN itself sees colour: the same shape with its colours swapped between
+    two halves gives different per-point features; without it the encoder takes xyz only."""
+    cfg = tiny_config()
+    cfg.model.use_rgb, cfg.model.rgb_edges, cfg.model.dgcnn_layout = True, True, layout
+    torch.manual_seed(0)
+    model = TaxPoseModel(cfg.model).eval()
+    x = torch.rand(1, 64, 3)
+    idx = knn_graph(x, cfg.model.k)
+    red_blue = torch.zeros(1, 64, 3)
+    red_blue[:, :32, 0], red_blue[:, 32:, 2] = 1.0, 1.0
+    blue_red = red_blue[..., [2, 1, 0]]
+    a = model.encoder_action(x, idx, red_blue)
+    b = model.encoder_action(x, idx, blue_red)
+    assert model.encoder_action.in_channels == 6 and not torch.allclose(a, b)
+    cfg.model.rgb_edges = False
+    assert TaxPoseModel(cfg.model).encoder_action.in_channels == 3
+
+
+def test_rgb_early_fusion_checkpoint_round_trip(tmp_path):
+    cfg = tiny_config(steps=2)
+    cfg.model.use_rgb, cfg.model.rgb_edges, cfg.model.dgcnn_layout = True, True, "edgeconv"
+    samples = synthetic_samples(1, seed=6)
+    result = train(cfg, samples, samples, tmp_path, progress=False)
+    model = load_checkpoint(tmp_path)
+    assert model.config.model.rgb_edges and model.encoder_anchor.in_channels == 6
+    s = samples[0]
+    args = (s["action_points"], s["anchor_points"], 0, 2, s["action_rgb"], s["anchor_rgb"])
+    np.testing.assert_allclose(model.predict(*args), result.model.predict(*args), atol=1e-9)
+    grey = np.full_like(s["anchor_rgb"], 128)
+    assert not np.allclose(model.predict(*args[:5], grey), model.predict(*args), atol=1e-9)
 
 
 def test_checkpoint_and_predict_on_raw_clouds(tmp_path):

@@ -33,7 +33,7 @@ class GripperBaseline(nn.Module):
         super().__init__()
         self.cfg = cfg
         d = cfg.emb_dims
-        self.encoder = DGCNN(cfg.dgcnn_widths, d, cfg.k, cfg.edge_mode)
+        self.encoder = DGCNN(cfg.dgcnn_widths, d, cfg.k, cfg.edge_mode, layout=cfg.dgcnn_layout)
         self.proj_onehot = nn.Linear(cfg.n_phases, d)
         layers: list[nn.Module] = []
         c_in = 2 * d

@@ -6,33 +6,38 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from taxpolicy.model.dgcnn import squeeze_pointwise_conv_weights
+
 
 class PointNet(nn.Module):
-    """Shared per-point MLP: Conv1d(k=1) + BN + ReLU per layer, on (B, N, C) -> (B, N, widths[-1])."""
+    """Shared per-point MLP: Linear + BN + ReLU per layer (the authors' Conv1d(k=1), same weights), on
+    (B, N, C) -> (B, N, widths[-1]); the points are flattened so BN sees the same B*N values."""
 
     def __init__(self, widths: tuple[int, ...]) -> None:
         super().__init__()
         layers: list[nn.Module] = []
         for c_in, c_out in zip(widths[:-1], widths[1:], strict=True):
-            layers += [nn.Conv1d(c_in, c_out, 1), nn.BatchNorm1d(c_out), nn.ReLU()]
+            layers += [nn.Linear(c_in, c_out), nn.BatchNorm1d(c_out), nn.ReLU(inplace=True)]
         self.net = nn.Sequential(*layers)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.net(x.transpose(1, 2)).transpose(1, 2)
+        b, n, c = x.shape
+        return self.net(x.reshape(b * n, c)).view(b, n, -1)
 
 
 class MLPHead(nn.Module):
-    """PointNet(widths) followed by a bias-free Conv1d to ``out`` channels."""
+    """PointNet(widths) followed by a bias-free per-point Linear to ``out`` channels."""
 
     def __init__(self, widths: tuple[int, ...], out: int, zero_init: bool = False) -> None:
         super().__init__()
         self.body = PointNet(widths)
-        self.out = nn.Conv1d(widths[-1], out, 1, bias=False)
+        self.out = nn.Linear(widths[-1], out, bias=False)
         if zero_init:
             nn.init.zeros_(self.out.weight)
+        self.register_load_state_dict_pre_hook(squeeze_pointwise_conv_weights)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.out(self.body(x).transpose(1, 2)).transpose(1, 2)
+        return self.out(self.body(x))
 
 
 class ResidualFlowHead(nn.Module):

@@ -22,6 +22,9 @@ class TaxPoseModel(nn.Module):
     ``forward`` takes world-frame (B, N, 3) clouds and a (B, n_phases) one-hot. Internally both clouds
     are expressed in the model frame p_m = s (p - o), o the anchor centroid and s ``coord_scale``; each
     cloud is mean-centred again for its DGCNN. Flows, losses and the SVD live in the model frame.
+
+    With ``use_rgb`` the per-point colour is fused late (``RGBFusion`` after each DGCNN) and, with
+    ``rgb_edges`` as well, early: the DGCNN edges are built from [xyz, rgb] (the kNN graph stays on xyz).
     """
 
     def __init__(self, cfg: ModelConfig) -> None:
@@ -29,8 +32,11 @@ class TaxPoseModel(nn.Module):
         self.cfg = cfg
         d = cfg.emb_dims
 
+        self.rgb_edges = cfg.use_rgb and cfg.rgb_edges
+
         def encoder() -> DGCNN:
-            return DGCNN(cfg.dgcnn_widths, d, cfg.k, cfg.edge_mode)
+            extra = 3 if self.rgb_edges else 0
+            return DGCNN(cfg.dgcnn_widths, d, cfg.k, cfg.edge_mode, extra, cfg.dgcnn_layout)
 
         self.encoder_action, self.encoder_anchor = encoder(), encoder()
         if cfg.use_rgb:
@@ -39,7 +45,9 @@ class TaxPoseModel(nn.Module):
         self.proj_onehot = nn.Linear(cfg.n_phases, d)
 
         def transformer() -> CrossTransformer:
-            return CrossTransformer(d, cfg.n_heads, cfg.ff_dims, cfg.n_blocks)
+            return CrossTransformer(
+                d, cfg.n_heads, cfg.ff_dims, cfg.n_blocks, cfg.layer_norm, cfg.fused_attention
+            )
 
         self.transformer_action, self.transformer_anchor = transformer(), transformer()
 
@@ -62,11 +70,12 @@ class TaxPoseModel(nn.Module):
         y = s * (anchor_points - origin)
         xc = x - x.mean(dim=1, keepdim=True)
         yc = y - y.mean(dim=1, keepdim=True)
-        phi_a = self.encoder_action(xc, knn_graph(xc, cfg.k))
-        phi_b = self.encoder_anchor(yc, knn_graph(yc, cfg.k))
+        if cfg.use_rgb and (action_rgb is None or anchor_rgb is None):
+            raise ValueError("this model was configured with use_rgb: pass action_rgb and anchor_rgb")
+        early_a, early_b = (action_rgb, anchor_rgb) if self.rgb_edges else (None, None)
+        phi_a = self.encoder_action(xc, knn_graph(xc, cfg.k), early_a)
+        phi_b = self.encoder_anchor(yc, knn_graph(yc, cfg.k), early_b)
         if cfg.use_rgb:
-            if action_rgb is None or anchor_rgb is None:
-                raise ValueError("this model was configured with use_rgb: pass action_rgb and anchor_rgb")
             phi_a = self.rgb_action(phi_a, action_rgb)
             phi_b = self.rgb_anchor(phi_b, anchor_rgb)
         cond = self.proj_onehot(phase.to(phi_a.dtype)).unsqueeze(1)
