@@ -10,14 +10,15 @@ Two presets:
 * ``cpu``: a fast configuration for a few CPU cores. The sizes are the measured ones of
   reference/training-spike-notes.md config (d): 256 points, k = 12, DGCNN widths 32-32-64-128 with
   [x_j - x_i, x_i] edges, emb 128, 4 heads, FFN 256, batch 8, Adam lr 1e-3 with cosine decay and a
-  30-step warm-up, grad clip 5, yaw+translation augmentation, coordinates x10. Since issue 14 the
+  30-step warm-up, grad clip 5, coordinates x10. Since issue 14 the
   encoder is the ``edgeconv`` DGCNN layout (EdgeConv layers on pooled per-point features, BN after the
   neighbour max, see ``model.dgcnn``) instead of DCP's edge-tensor stack, the transformer uses torch's
   fused LayerNorm and scaled-dot-product attention, and the late RGB fusion MLP has one hidden layer of
   128 (the ``paper`` ratio, 2x and 4x of emb + 3, made it the largest part of the model). With
   ``use_rgb`` a training step takes about half the time of the preset before (1 thread,
-  benchmarks/train_speed.py); the two transformers are now about 2/3 of it. RGB early fusion
-  (``rgb_edges``) is off; it costs no measurable time.
+  benchmarks/train_speed.py); the two transformers are now about 2/3 of it. With ``use_rgb`` the
+  colour also enters the DGCNN edges (``rgb_edges``, early fusion: it costs no measurable time), and
+  training runs 1500 steps without augmentation (see ``cpu_config``).
 
 ``ModelConfig``'s defaults are the ``cpu`` sizes, but the kernel/layout fields (``dgcnn_layout``,
 ``layer_norm``, ``fused_attention``, ``rgb_edges``) default to the behaviour from before they existed, so
@@ -173,8 +174,12 @@ class Config:
 def cpu_config() -> Config:
     """The fast CPU configuration: training-spike-notes.md config (d) with the issue-14 encoder,
     transformer kernels and RGB fusion width."""
-    model = ModelConfig(dgcnn_layout="edgeconv", layer_norm="native", fused_attention=True)
-    return Config(name="cpu", model=model).validate()
+    model = ModelConfig(dgcnn_layout="edgeconv", layer_norm="native", fused_attention=True, rgb_edges=True)
+    # No augmentation: at this budget the independent 2-pi yaw + 0.5 m augmentation was the largest
+    # single cause of error (learning-diagnosis.md), and on pick_and_lift rollouts (400 steps, 40
+    # episodes) no augmentation gave 72.5% against 50.0% for the small 'drift' augmentation.
+    train = TrainConfig(steps=1500, augmentation="none")
+    return Config(name="cpu", model=model, train=train).validate()
 
 
 def paper_config() -> Config:

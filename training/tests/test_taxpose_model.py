@@ -24,11 +24,12 @@ def test_overfits_four_samples(tmp_path):
     """4 synthetic samples (2 demos x 2 phases), no augmentation, 500 steps: the next-TCP error falls
     at least 20x from the untrained model's and ends under 5 mm / 2 deg.
 
-    Measured spread on this machine class (training seeds 0-4 with one torch thread, seed 1 with
-    two): the untrained model is 180-213 mm / 79-159 deg off, the trained one 1.27-2.27 mm /
-    0.39-0.87 deg, a 79x or larger fall. The bounds leave a 2.2x (translation) and 2.3x (rotation)
-    margin over the worst run and a 4x margin on the fall; torch picks its vector kernels per CPU,
-    so the last digits differ between machines."""
+    Measured spread on this machine class, for the DCP encoder (training seeds 0-4 with one torch
+    thread, seed 1 with two) and the channels-last EdgeConv one (seeds 0-3, one thread): the
+    untrained model is 180-213 mm / 79-159 deg off, the trained one 1.27-2.51 mm / 0.39-0.87 deg, a
+    72x or larger fall. The bounds leave a 2.0x (translation) and 2.3x (rotation) margin over the
+    worst run and a 3.6x margin on the fall; torch picks its vector kernels per CPU, so the last
+    digits differ between machines."""
     cfg = tiny_config(n_points=64, steps=500, lr=2e-3)
     samples = synthetic_samples(2, seed=0)
     arrays = result_arrays(cfg, samples)
