@@ -130,18 +130,18 @@ def main() -> None:
         "--nondeterministic", action="store_true", help="leave torch's deterministic algorithms off"
     )
     p.add_argument(
-        "--no-fill",
+        "--fill",
         action="store_true",
-        help="deterministic algorithms without filling every new tensor with NaN "
-        "(torch.utils.deterministic.fill_uninitialized_memory = False)",
+        help="deterministic algorithms that also fill every new tensor with NaN (torch's default; "
+        "train.py turns the fill off, as does this benchmark without the flag)",
     )
     args = p.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
     if not args.nondeterministic:
         torch.use_deterministic_algorithms(True)
-        torch.utils.deterministic.fill_uninitialized_memory = not args.no_fill  # type: ignore[attr-defined]
-    mode = "off" if args.nondeterministic else "on" + (", no NaN fill" if args.no_fill else "")
+        torch.utils.deterministic.fill_uninitialized_memory = args.fill  # type: ignore[attr-defined]
+    mode = "off" if args.nondeterministic else "on" + (", NaN fill" if args.fill else ", no NaN fill")
     print(
         f"torch {torch.__version__}, {torch.get_num_threads()} threads, deterministic algorithms {mode}, "
         "batch = config batch size"

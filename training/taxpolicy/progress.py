@@ -1,13 +1,15 @@
 """Progress of long stages (demos, training, evaluation, bench) where users look.
 
 On a terminal it is a live tqdm bar. When the output is captured (a log file, CI, ``nohup``) a bar
-would print nothing readable, so a plain line is written instead at most every ``interval`` seconds
-and at the end: ``[desc] done/total (pct) | rate | ETA | key=value ...``.
+would print nothing readable, so a plain line is written instead every ``interval`` seconds and at
+the end: ``[desc] done/total (pct) | rate | ETA | key=value ...``. A background timer keeps the
+lines coming while one unit of work takes longer than the interval (a hard evaluation episode).
 """
 
 from __future__ import annotations
 
 import sys
+import threading
 import time
 from collections.abc import Mapping
 from typing import Any, TextIO
@@ -47,6 +49,8 @@ class Progress:
         self.t0 = self.last = clock()
         self.postfix: dict[str, str] = {}
         self.closed = False
+        self.lock = threading.Lock()
+        self.stop = threading.Event()
         is_tty = tty if tty is not None else bool(getattr(self.stream, "isatty", lambda: False)())
         self.bar = None
         if enabled and is_tty:
@@ -55,6 +59,13 @@ class Progress:
             self.bar = tqdm.tqdm(
                 total=self.total, initial=self.n, desc=desc, unit=unit, file=self.stream, dynamic_ncols=True
             )
+        elif enabled and interval > 0:
+            threading.Thread(target=self._heartbeat, daemon=True).start()
+
+    def _heartbeat(self) -> None:
+        while not self.stop.wait(self.interval / 3):
+            if self.clock() - self.last >= self.interval:
+                self._line()
 
     def __enter__(self) -> Progress:
         return self
@@ -90,13 +101,15 @@ class Progress:
         return " | ".join(parts)
 
     def _line(self) -> None:
-        self.last = self.clock()
-        print(self.line(), file=self.stream, flush=True)
+        with self.lock:
+            self.last = self.clock()
+            print(self.line(), file=self.stream, flush=True)
 
     def close(self) -> None:
         if self.closed:
             return
         self.closed = True
+        self.stop.set()
         if self.bar is not None:
             self.bar.close()
         elif self.enabled:

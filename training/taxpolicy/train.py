@@ -203,6 +203,9 @@ def train(
         config.save(out_dir / "config.json")
 
     torch.use_deterministic_algorithms(True, warn_only=dev.type != "cpu")
+    # Deterministic mode also fills every new tensor with NaN (to expose reads of uninitialised
+    # memory); no kernel here reads it, and the fill cost ~1/3 of a cpu-preset step.
+    torch.utils.deterministic.fill_uninitialized_memory = False
     torch.manual_seed(tcfg.seed)
     model = build_model(config.model).to(dev)
     optim = torch.optim.Adam(model.parameters(), lr=tcfg.lr, weight_decay=tcfg.weight_decay)

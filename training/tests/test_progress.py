@@ -49,3 +49,14 @@ def test_terminal_gets_a_live_bar():
     with Progress(3, "demos", "demos", stream=out, tty=True) as bar:
         bar.update(3)
     assert "3/3" in out.getvalue() and "[demos]" not in out.getvalue()
+
+
+def test_a_slow_unit_of_work_still_gets_lines():
+    out = io.StringIO()
+    bar = Progress(2, "eval hard", "episodes", stream=out, tty=False, interval=0.05)
+    import time
+
+    time.sleep(0.3)  # one "episode" six intervals long, no update()
+    bar.close()
+    lines = out.getvalue().splitlines()
+    assert len(lines) >= 3 and all(line.startswith("[eval hard] 0/2 episodes") for line in lines)
