@@ -67,9 +67,12 @@ def diagnose(
     names: list[str] = []
     bar = Progress(len(seeds), f"diagnose {task}", "scenes", enabled=progress)
     for seed in seeds:
-        ep = pytax.run_expert(task, int(seed), image_size=image_size)
+        try:
+            ep = pytax.run_expert(task, int(seed), image_size=image_size)
+        except RuntimeError:  # the expert's own plan failed on this scene: nothing to compare with
+            ep = None
         bar.update(1)
-        if not ep.success:
+        if ep is None or not ep.success:
             skipped.append(int(seed))
             continue
         try:
