@@ -273,7 +273,8 @@ impl Env {
         let frame = Frame {
             time: sim.time,
             joint_positions: sim.joint_positions(),
-            joint_velocities: sim.joint_velocities(),
+            // Not the multibody's velocity state: see `Sim::joint_position_rates`.
+            joint_velocities: sim.joint_position_rates(),
             finger_positions: sim.finger_positions(),
             gripper_open: sim.gripper_open(),
             gripper_pose: sim.tcp_pose(),

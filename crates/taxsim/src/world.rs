@@ -49,6 +49,8 @@ pub struct Sim {
     attached: Option<Attachment>,
     finger_cmd: f64,
     finger_target: f64,
+    /// Arm joint positions before the latest physics step, for [`Sim::joint_position_rates`].
+    q_before_step: JointVector,
     /// Simulation time (s).
     pub time: f64,
 }
@@ -152,6 +154,7 @@ impl Sim {
             attached: None,
             finger_cmd: FINGER_OPEN,
             finger_target: FINGER_OPEN,
+            q_before_step: *q0,
             time: 0.0,
         };
         for spec in objects {
@@ -263,6 +266,8 @@ impl Sim {
         self.finger_cmd = finger;
         self.finger_target = finger;
         self.apply_finger_motor(0.0);
+        // At rest: the next position rate reads zero, not the jump of the teleport.
+        self.q_before_step = self.joint_positions();
         Ok(())
     }
 
@@ -328,6 +333,7 @@ impl Sim {
         let delta = (self.finger_target - self.finger_cmd).clamp(-max_step, max_step);
         self.finger_cmd += delta;
         self.apply_finger_motor(delta / self.settings.dt);
+        self.q_before_step = self.joint_positions();
         self.physics.step();
         self.time += self.settings.dt;
     }
@@ -352,8 +358,30 @@ impl Sim {
         std::array::from_fn(|i| self.joint_coord(self.robot.arm[i], 3).0)
     }
 
+    /// The multibody's generalized velocities: the solver's velocity state, which is not always
+    /// the rate at which the joints move (see [`Sim::joint_position_rates`]).
     pub fn joint_velocities(&self) -> JointVector {
         std::array::from_fn(|i| self.joint_coord(self.robot.arm[i], 3).1)
+    }
+
+    /// How fast the joints actually moved over the latest physics step (rad/s): the backward
+    /// difference of the joint positions across that step (zero before the first step).
+    ///
+    /// Episodes record this rather than [`Sim::joint_velocities`], for keyframe discovery's
+    /// "stopped" test. With a load on the arm the multibody velocities can disagree with the
+    /// motion: put_money_in_safe seed 0 holds the money stack at the end of its lift reading
+    /// 0.14 rad/s while the joints move at 0.002 rad/s, so that stop was lost.
+    ///
+    /// One physics step, not one 20 Hz frame: a motion ends exactly on a frame, and a difference
+    /// across that whole last frame averages its deceleration (about `a * 0.025 s`, above the
+    /// 0.1 rad/s threshold at the planner's accelerations). On the experts' seeds 0-99, frame
+    /// differences changed the keyframe count of 2 to 86 demos in 100 on eight of the ten tasks;
+    /// over one 1/240 s step, stops read at most 0.02 rad/s except where contacts shake the
+    /// arm (up to 0.09). Recording them changes no control: trajectories stay bit-identical.
+    pub fn joint_position_rates(&self) -> JointVector {
+        let q = self.joint_positions();
+        let dt = self.settings.dt;
+        std::array::from_fn(|i| (q[i] - self.q_before_step[i]) / dt)
     }
 
     pub fn finger_positions(&self) -> [f64; 2] {

@@ -123,6 +123,36 @@ fn stack_wine_expert() {
     );
 }
 
+/// put_money_in_safe seed 0 ends its lift (frame 53) holding the money stack: the arm stands
+/// still (position rate ~0.002 rad/s) while rapier's multibody velocity reads ~0.14 rad/s, over
+/// the 0.1 rad/s keyframe threshold. The recorded velocities are position rates, so the lift's
+/// stop is a keyframe and the demo has the task's five.
+#[test]
+fn held_arm_reads_as_stopped() {
+    let mut env = Env::new("put_money_in_safe", config()).unwrap();
+    env.reset(0).unwrap();
+    let waypoints = env.task().expert(env.sim().unwrap()).unwrap();
+    let threshold = KeyframeParams::default().velocity_threshold;
+    let speed = |v: &[f64; 7]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    // pregrasp, grasp, lift.
+    for w in &waypoints[..3] {
+        env.step_with_repeats(w, 0).unwrap();
+    }
+    let lift_end = env.frames().len() - 1;
+    let raw = speed(&env.sim().unwrap().joint_velocities());
+    let recorded = speed(&env.frames()[lift_end].joint_velocities);
+    assert!(
+        raw > threshold,
+        "multibody velocity {raw} at frame {lift_end}: the held-arm case this test covers is gone"
+    );
+    assert!(recorded < threshold / 2.0, "position rate {recorded}");
+    let ep = run_expert(&mut env, 0).unwrap();
+    assert!(ep.success);
+    let kf = ep.keyframes(&KeyframeParams::default()).unwrap();
+    assert_eq!(kf.len(), 5, "keyframes {kf:?}");
+    assert!(kf.contains(&lift_end), "keyframes {kf:?}");
+}
+
 #[test]
 fn every_task_is_covered() {
     assert_eq!(tasks::names().len(), 10);
