@@ -2,9 +2,10 @@
 //!
 //! A step is RLBench's `MoveArmThenGripper(EndEffectorPoseViaPlanning, Discrete)`: plan with the
 //! planner against the current scene (the held object attached), track the trajectory with the
-//! joint motors at 240 Hz while recording one frame per 20 Hz control step, repeat when the TCP
-//! ended more than 5 mm / 1 degree from the target, then actuate the gripper (close, then
-//! attach; or release, then open).
+//! joint motors at 240 Hz while recording one frame per 20 Hz control step, hold the final
+//! target until the arm has settled (its end frame waits for that), repeat when the TCP ended
+//! more than 5 mm / 1 degree from the target, then actuate the gripper (close, then attach; or
+//! release, then open).
 
 use nalgebra::Isometry3;
 use planner::collision::{AllowedContacts, Shape};
@@ -46,6 +47,11 @@ pub struct EnvConfig {
     pub tolerance: (f64, f64),
     /// Physics steps after the scene is built, before frame 0 (objects settle).
     pub settle_steps: usize,
+    /// After a motion, at most this many control periods holding its final target while the
+    /// arm still moves faster than `arm_settle_speed` (0 disables the settle).
+    pub arm_settle_frames: usize,
+    /// rad/s; the arm counts as settled when every recorded joint speed is at most this.
+    pub arm_settle_speed: f64,
     /// Scene resamples when an expert waypoint is out of reach (RLBench tries 5 times).
     pub placement_attempts: usize,
 }
@@ -73,6 +79,14 @@ impl Default for EnvConfig {
             action_repeats: 10,
             tolerance: (0.005, 1f64.to_radians()),
             settle_steps: 60,
+            // One second. The speed is keyframe discovery's threshold, without a margin: the
+            // settle reads the numbers the frame records, so exactly the motions whose end would
+            // not read as stopped are held. At 0.05 rad/s, 15 more of the experts' seeds 0-99
+            // changed, and two push_button presses on the bottomed plate (seeds 62, 64: 0.07
+            // rad/s at the end) never got below it; after the full second the fingertip had
+            // skidded 2.3 cm and read 0.17 and 0.65 rad/s.
+            arm_settle_frames: 20,
+            arm_settle_speed: KeyframeParams::default().velocity_threshold,
             placement_attempts: 5,
         }
     }
@@ -470,15 +484,49 @@ impl Env {
     /// the reference at the start of the step plus its velocity (zero-lag setting of the spike).
     fn execute(&mut self, q: &[JointVector], qd: &[JointVector]) -> SimResult<()> {
         // Stepping from sample k to k + 1 sends sample k; n samples are n - 1 steps.
-        for k in 0..q.len().saturating_sub(1) {
+        let steps = q.len().saturating_sub(1);
+        for k in 0..steps {
             self.sim_mut()?.set_arm_targets(&q[k], &qd[k]);
-            self.physics_step(true)?;
+            // The frame that ends the motion waits for the settle.
+            self.physics_step(k + 1 < steps)?;
         }
         if let Some(last) = q.last() {
             let last = *last;
             self.sim_mut()?.set_arm_targets(&last, &[0.0; 7]);
         }
+        self.settle_arm()?;
         self.close_frame()
+    }
+
+    /// Holds the motion's final target, a control period at a time, while the arm still moves
+    /// faster than `arm_settle_speed` by the measure frames record, at most `arm_settle_frames`
+    /// periods: a controller's convergence check. Contacts of a held object can leave the arm
+    /// shaking when the trajectory ends; the next action would start from that motion, and
+    /// keyframe discovery would miss the stop. A motion that ends settled is unchanged.
+    ///
+    /// The settle records no frames of its own: the motion's last frame is taken when the arm
+    /// has settled (or the periods ran out), as a gripper actuation is one frame. With a frame
+    /// per settle period, the demo's end moved, and the keyframe rule ignores a stop only at
+    /// the second-to-last frame: push_button seed 7 stalls mid-press against the bottomed
+    /// plate (0.097 rad/s, two frames before the motion's end), an extra keyframe once settle
+    /// frames followed.
+    fn settle_arm(&mut self) -> SimResult<()> {
+        let period = self.config.physics.substeps.max(1);
+        // Judged where the frame will be taken: on the control period boundary.
+        while !self.since_frame.is_multiple_of(period) {
+            self.physics_step(false)?;
+        }
+        let limit = self.config.arm_settle_speed;
+        for _ in 0..self.config.arm_settle_frames {
+            let rates = self.sim()?.joint_position_rates();
+            if rates.iter().all(|v| v.abs() <= limit) {
+                break;
+            }
+            for _ in 0..period {
+                self.physics_step(false)?;
+            }
+        }
+        Ok(())
     }
 
     fn actuate_gripper(&mut self, open: bool, info: &mut StepInfo) -> SimResult<()> {

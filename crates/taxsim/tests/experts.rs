@@ -153,6 +153,46 @@ fn held_arm_reads_as_stopped() {
     assert!(kf.contains(&lift_end), "keyframes {kf:?}");
 }
 
+/// put_money_in_safe seed 74: contacts of the held money shake the arm at the end of the
+/// pre-place motion (2.1 rad/s at its last frame, 153), so without the settle the place motion
+/// starts from a moving arm, that stop is no keyframe and the demo has four. Held until it
+/// reads as stopped, the end frame is a keyframe and the demo has the task's five.
+#[test]
+fn shaking_arm_settles_before_the_next_action() {
+    let params = KeyframeParams::default();
+    let unsettled = EnvConfig {
+        arm_settle_frames: 0,
+        ..config()
+    };
+    let ep = run_expert(&mut Env::new("put_money_in_safe", unsettled).unwrap(), 74).unwrap();
+    let kf = ep.keyframes(&params).unwrap();
+    assert_eq!(
+        kf.len(),
+        4,
+        "without the settle: keyframes {kf:?}; the shaking case this test covers is gone"
+    );
+
+    let ep = run_expert(&mut Env::new("put_money_in_safe", config()).unwrap(), 74).unwrap();
+    assert!(ep.success);
+    let kf = ep.keyframes(&params).unwrap();
+    assert_eq!(kf.len(), 5, "keyframes {kf:?}");
+    // The place action starts at the pre-place motion's end frame.
+    let end = ep.actions[4].frame;
+    assert!(kf.contains(&end), "pre-place end {end}, keyframes {kf:?}");
+    let speed = ep.frames[end]
+        .joint_velocities
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(speed <= params.velocity_threshold, "speed {speed} at {end}");
+    // The settle held the target for whole control periods before that frame was taken.
+    let period = EnvConfig::default().physics.dt * EnvConfig::default().physics.substeps as f64;
+    let gap = ep.frames[end].time - ep.frames[end - 1].time;
+    assert!(
+        gap > 1.5 * period,
+        "frame {end} came {gap} s after the last"
+    );
+}
+
 #[test]
 fn every_task_is_covered() {
     assert_eq!(tasks::names().len(), 10);
