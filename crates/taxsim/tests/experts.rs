@@ -123,6 +123,76 @@ fn stack_wine_expert() {
     );
 }
 
+/// put_money_in_safe seed 0 ends its lift (frame 53) holding the money stack: the arm stands
+/// still (position rate ~0.002 rad/s) while rapier's multibody velocity reads ~0.14 rad/s, over
+/// the 0.1 rad/s keyframe threshold. The recorded velocities are position rates, so the lift's
+/// stop is a keyframe and the demo has the task's five.
+#[test]
+fn held_arm_reads_as_stopped() {
+    let mut env = Env::new("put_money_in_safe", config()).unwrap();
+    env.reset(0).unwrap();
+    let waypoints = env.task().expert(env.sim().unwrap()).unwrap();
+    let threshold = KeyframeParams::default().velocity_threshold;
+    let speed = |v: &[f64; 7]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    // pregrasp, grasp, lift.
+    for w in &waypoints[..3] {
+        env.step_with_repeats(w, 0).unwrap();
+    }
+    let lift_end = env.frames().len() - 1;
+    let raw = speed(&env.sim().unwrap().joint_velocities());
+    let recorded = speed(&env.frames()[lift_end].joint_velocities);
+    assert!(
+        raw > threshold,
+        "multibody velocity {raw} at frame {lift_end}: the held-arm case this test covers is gone"
+    );
+    assert!(recorded < threshold / 2.0, "position rate {recorded}");
+    let ep = run_expert(&mut env, 0).unwrap();
+    assert!(ep.success);
+    let kf = ep.keyframes(&KeyframeParams::default()).unwrap();
+    assert_eq!(kf.len(), 5, "keyframes {kf:?}");
+    assert!(kf.contains(&lift_end), "keyframes {kf:?}");
+}
+
+/// put_money_in_safe seed 74: contacts of the held money shake the arm at the end of the
+/// pre-place motion (2.1 rad/s at its last frame, 153), so without the settle the place motion
+/// starts from a moving arm, that stop is no keyframe and the demo has four. Held until it
+/// reads as stopped, the end frame is a keyframe and the demo has the task's five.
+#[test]
+fn shaking_arm_settles_before_the_next_action() {
+    let params = KeyframeParams::default();
+    let unsettled = EnvConfig {
+        arm_settle_frames: 0,
+        ..config()
+    };
+    let ep = run_expert(&mut Env::new("put_money_in_safe", unsettled).unwrap(), 74).unwrap();
+    let kf = ep.keyframes(&params).unwrap();
+    assert_eq!(
+        kf.len(),
+        4,
+        "without the settle: keyframes {kf:?}; the shaking case this test covers is gone"
+    );
+
+    let ep = run_expert(&mut Env::new("put_money_in_safe", config()).unwrap(), 74).unwrap();
+    assert!(ep.success);
+    let kf = ep.keyframes(&params).unwrap();
+    assert_eq!(kf.len(), 5, "keyframes {kf:?}");
+    // The place action starts at the pre-place motion's end frame.
+    let end = ep.actions[4].frame;
+    assert!(kf.contains(&end), "pre-place end {end}, keyframes {kf:?}");
+    let speed = ep.frames[end]
+        .joint_velocities
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(speed <= params.velocity_threshold, "speed {speed} at {end}");
+    // The settle held the target for whole control periods before that frame was taken.
+    let period = EnvConfig::default().physics.dt * EnvConfig::default().physics.substeps as f64;
+    let gap = ep.frames[end].time - ep.frames[end - 1].time;
+    assert!(
+        gap > 1.5 * period,
+        "frame {end} came {gap} s after the last"
+    );
+}
+
 #[test]
 fn every_task_is_covered() {
     assert_eq!(tasks::names().len(), 10);
