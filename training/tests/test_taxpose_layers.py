@@ -121,7 +121,7 @@ def test_presets_and_checkpoints_written_before_the_kernel_fields():
     paper, cpu = get_config("paper").model, get_config("cpu").model
     assert (paper.dgcnn_layout, paper.layer_norm, paper.fused_attention) == ("dcp", "dcp", False)
     assert (cpu.dgcnn_layout, cpu.layer_norm, cpu.fused_attention) == ("edgeconv", "native", True)
-    assert not cpu.rgb_edges
+    assert cpu.rgb_edges and not paper.rgb_edges  # early fusion is part of the cpu recipe
     # An old checkpoint's config has none of these keys: it must rebuild the model it was trained with.
     old = dataclasses.asdict(ModelConfig())
     for key in ("dgcnn_layout", "layer_norm", "fused_attention", "rgb_edges"):
