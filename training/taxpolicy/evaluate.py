@@ -8,8 +8,10 @@ generate demos from seed S, S+1, ...); evaluation episode i with ``--seed S`` us
 interval [low, high]), seed, seeds [first, last], policy (the PolicyConfig), per_phase_failures
 ({phase: {reason: rollouts ending there for that reason}}), attempt_failures ({phase: {reason:
 failed attempts}}, including those a retry recovered from), mean_attempts per phase and the per-episode
-records. It holds no timings, so the same command writes the same file. ``--log-dir`` writes one MCAP
-log per rollout (``episode_<seed>.mcap``, the demo format: ``taxsim info``/``taxsim replay``/Foxglove).
+records. It holds no timings, so the same command writes the same file; they go to
+``<out>.timing.json`` (wall time, episodes/min, prediction ms per step, ``rss_mb``). ``--log-dir``
+writes one MCAP log per rollout (``episode_<seed>.mcap``, the demo format: ``taxsim info``,
+``taxsim replay``, Foxglove).
 
 ``--oracle`` evaluates without a model: each phase's target is the expert's waypoint for the scene,
 run through the same policy loop, planner and heuristics, so its success rate is the ceiling that
@@ -387,6 +389,8 @@ def _cmd(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
     )
     write_json(args.out, summary)
+    # Timings and the resident set vary run to run, so they stay out of the results file.
+    write_json(Path(args.out).with_suffix(".timing.json"), timing)
     print(format_summary(summary))
     print(
         f"  {timing['wall_s']:.1f} s, {timing['episodes_per_min']:.1f} episodes/min, "

@@ -80,3 +80,18 @@ def test_quickstart_tiny(tmp_path, capsys):
     assert pytax.read_episode(str(tmp_path / "qs" / "rollout.mcap")).task == "reach_target"
     assert (tmp_path / "qs" / "success.png").exists()
     assert "taxsim replay" in capsys.readouterr().out
+
+
+def test_oracle_eval_with_jobs_matches_one_process_and_logs_memory(tmp_path):
+    """The oracle (expert waypoints through the policy loop) solves reach_target; two worker
+    processes give the same results file as one; the timing file carries the resident set."""
+    base = ["eval", "--task", "reach_target", "--oracle", "--episodes", "3", "--image-size", str(IMG)]
+    one, two = tmp_path / "one.json", tmp_path / "two.json"
+    assert main(base + ["--out", str(one), "--no-progress"]) == 0
+    assert main(base + ["--out", str(two), "--jobs", "2", "--no-progress"]) == 0
+    assert one.read_text() == two.read_text()
+    r = json.loads(one.read_text())
+    assert r["checkpoint"] == "oracle" and r["successes"] == 3
+    timing = json.loads((tmp_path / "two.timing.json").read_text())
+    (last,) = timing["rss_mb"]
+    assert last["episodes"] == 3 and last["main_mb"] > 0 and last["workers_mb"] > 0
