@@ -152,28 +152,27 @@ def run_rollouts(
 _WORKER: dict[str, Any] = {}
 
 
-def make_predictor(checkpoint: str | Path | None, task: str) -> Predictor:
+def make_predictor(checkpoint: str | Path | None) -> Predictor:
     """The trained model of ``checkpoint``, or with None the oracle: the expert's waypoints of each
     evaluation scene, executed by the same policy loop, planner and heuristics (the success ceiling
     that execution alone allows)."""
     if checkpoint is None:
-        import pytax
-
-        return OraclePredictor(len(pytax.Env(task, image_size=16, cameras=["front"]).phases))
+        return OraclePredictor()
     from taxpolicy.model import load_checkpoint
 
     return ModelPredictor(load_checkpoint(checkpoint))
 
 
-def _worker_init(checkpoint: str | None, task: str) -> None:
+def _worker_init(checkpoint: str | None) -> None:
     import torch
 
     torch.set_num_threads(1)
     _WORKER.clear()
-    _WORKER.update(predictor=make_predictor(checkpoint, task), envs={})
+    _WORKER.update(predictor=make_predictor(checkpoint), envs={})
 
 
-def _worker_run(task: str, seed: int, config: dict, auxiliary: Any, log_dir: str | None) -> dict:
+def _worker_run(task: str, seed: int, config: dict, auxiliary: Any, log_dir: str | None) -> tuple:
+    """One rollout in a pool worker: (result dict, worker pid, its resident set in MiB)."""
     policy = PolicyConfig.from_dict(config)
     # One Env per worker and task: an episode resets it, and building one costs more than a rollout
     # of an easy task.
@@ -182,7 +181,7 @@ def _worker_run(task: str, seed: int, config: dict, auxiliary: Any, log_dir: str
     if env is None:
         env = _WORKER["envs"][key] = make_env(task, policy)
     results, _ = run_rollouts(task, _WORKER["predictor"], [seed], policy, auxiliary, log_dir, env=env)
-    return results[0].to_dict()
+    return results[0].to_dict(), os.getpid(), current_rss_mb()
 
 
 def load_policy_config(checkpoint: str | Path) -> PolicyConfig:
@@ -213,10 +212,6 @@ def current_rss_mb() -> float:
         import resource
 
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-
-
-def _worker_task(task: str, seed: int, config: dict, auxiliary: Any, log_dir: str | None) -> tuple:
-    return _worker_run(task, seed, config, auxiliary, log_dir), os.getpid(), current_rss_mb()
 
 
 RSS_EVERY = 100
@@ -262,14 +257,14 @@ def evaluate_checkpoint(
 
     if jobs == 1:
         results, phases = run_rollouts(
-            task, make_predictor(ckpt, task), seeds, config, aux, log, on_episode=lambda r: tick(r, {})
+            task, make_predictor(ckpt), seeds, config, aux, log, on_episode=lambda r: tick(r, {})
         )
     else:
         # spawn, not fork: a forked child of a process that already ran torch ops can deadlock.
         ctx = multiprocessing.get_context("spawn")
         results, worker_rss = [], {}
-        with ProcessPoolExecutor(jobs, ctx, initializer=_worker_init, initargs=(ckpt, task)) as pool:
-            futs = [pool.submit(_worker_task, task, s, config.to_dict(), aux, log) for s in seeds]
+        with ProcessPoolExecutor(jobs, ctx, initializer=_worker_init, initargs=(ckpt,)) as pool:
+            futs = [pool.submit(_worker_run, task, s, config.to_dict(), aux, log) for s in seeds]
             for f in as_completed(futs):
                 d, pid, mb = f.result()
                 worker_rss[pid] = mb

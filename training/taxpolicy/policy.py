@@ -129,16 +129,18 @@ class ModelPredictor:
 
 class OraclePredictor:
     """Scripted predictor: T_hat_k = T_expert_k @ inv(T_grip) with T_expert_k the expert's k-th
-    waypoint for the current scene (``env.expert_actions()`` after reset)."""
+    waypoint for the current scene (``env.expert_actions()`` after reset). Without ``n_phases`` it
+    takes the phase count of the Env it is reset in."""
 
     use_rgb = False
 
-    def __init__(self, n_phases: int) -> None:
-        self.n_phases = n_phases
+    def __init__(self, n_phases: int | None = None) -> None:
+        self.n_phases = n_phases or 0
         self.poses: list[np.ndarray] = []
 
     def on_reset(self, env: Any, obs: Mapping[str, Any]) -> None:
         self.poses = [np.asarray(a["pose"], np.float64) for a in env.expert_actions()]
+        self.n_phases = self.n_phases or len(env.phases)
 
     def __call__(self, clouds: dict[str, np.ndarray], phase_index: int, obs: Mapping[str, Any]) -> np.ndarray:
         return self.poses[phase_index] @ np.linalg.inv(np.asarray(obs["gripper_pose"], np.float64))
