@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from taxpolicy.data import UnusableDemo, episode_samples
 from taxpolicy.evaluate import eval_seeds, write_json
 from taxpolicy.extract import episode_label_kinds
 from taxpolicy.progress import Progress
@@ -76,8 +77,8 @@ def diagnose(
             skipped.append(int(seed))
             continue
         try:
-            samples = list(pytax.keyframe_samples(ep))
-        except ValueError:
+            samples = episode_samples(ep)
+        except UnusableDemo:
             skipped.append(int(seed))
             continue
         kinds = episode_label_kinds(ep.labels)
