@@ -13,9 +13,12 @@
 //! - wp0 and wp2 lie along the knife's (tilted) axis, 7.5 cm and 18 cm (RLBench: 15 cm) above
 //!   the grasp, so the blade leaves the tilted slot without scraping it and clears the block by
 //!   more than the planner's padding before the collision-checked move to the board.
-//! - The knife is symmetric, so the expert picks whichever of the four hand orientations (approach
-//!   from either face of the handle, either hand roll) and the knife direction on the board
-//!   (along the board's +-x) that are reachable, preferring an approach away from the robot.
+//! - RLBench's fixed waypoints are out of reach in many of our scenes, so the expert falls back
+//!   through a fixed order of alternatives: the place spot on the board (RLBench's wp3 first, then
+//!   its mirror images), the approach face (away from the robot first), and only then the hand
+//!   roll by joint travel. A fixed order keeps the label a function of the scene that a
+//!   regression can learn: choosing all of them by joint travel made the place label jump between
+//!   four spots across similar scenes.
 //! - The task root is sampled within +-5 cm of the workspace centre.
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
@@ -265,7 +268,7 @@ impl Task for PutKnifeOnChoppingBoard {
         // approach tilts downwards about the finger axis (it stays across the handle).
         for alpha in [0.0f64, 0.45, 0.9] {
             let mut candidates = Vec::new();
-            for approach_sign in [first, -first] {
+            for (approach_rank, approach_sign) in [first, -first].into_iter().enumerate() {
                 for finger_sign in [1.0, -1.0] {
                     let z = ky * approach_sign * alpha.cos() - kz * alpha.sin();
                     let y = kx * finger_sign;
@@ -275,7 +278,8 @@ impl Task for PutKnifeOnChoppingBoard {
                     // tips onto its side): RLBench's wp3 with the blade towards +x, or its
                     // mirror images (the blade towards -x, or the other half of the board);
                     // the hand points down as far as the grasp allows.
-                    for (blade, dy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                    let spots = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)];
+                    for (spot_rank, (blade, dy)) in spots.into_iter().enumerate() {
                         let kz3 = -board_x * blade;
                         let r3 = [1.0, -1.0]
                             .map(|up: f64| {
@@ -296,27 +300,31 @@ impl Task for PutKnifeOnChoppingBoard {
                             ))
                         .translation
                         .vector;
-                        candidates.push([
-                            pose(grasp + PRE_GRASP * kz, hold),
-                            pose(grasp, hold),
-                            pose(grasp + LIFT * kz, hold),
-                            pose(at, r3),
-                        ]);
+                        candidates.push((
+                            (spot_rank, approach_rank),
+                            [
+                                pose(grasp + PRE_GRASP * kz, hold),
+                                pose(grasp, hold),
+                                pose(grasp + LIFT * kz, hold),
+                                pose(at, r3),
+                            ],
+                        ));
                     }
                 }
             }
-            // The candidate whose hand clears the knife block on the board and whose motions
-            // stay clear of the joint limits, with the least joint travel.
+            // Among the candidates whose hand clears the knife block on the board and whose
+            // motions stay clear of the joint limits: the first spot, then the first approach,
+            // in preference order; the hand roll by the least joint travel.
             let best = candidates
                 .iter()
-                .filter(|p| hand_clear(sim, &p[3]))
-                .filter_map(|p| joint_travel(sim, &p[..]).map(|t| (t, *p)))
-                .min_by(|a, b| a.0.total_cmp(&b.0));
-            if let Some((_, p)) = best {
+                .filter(|(_, p)| hand_clear(sim, &p[3]))
+                .filter_map(|(rank, p)| joint_travel(sim, &p[..]).map(|t| (*rank, t, *p)))
+                .min_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            if let Some((_, _, p)) = best {
                 chosen = Some(p);
                 break;
             }
-            fallback.get_or_insert(candidates[0]);
+            fallback.get_or_insert(candidates[0].1);
         }
         let chosen = chosen
             .or(fallback)
