@@ -25,6 +25,7 @@ import numpy as np
 from taxpolicy.data import UnusableDemo, episode_samples
 from taxpolicy.evaluate import eval_seeds, write_json
 from taxpolicy.extract import episode_label_kinds
+from taxpolicy.predictor import CloudPredictor
 from taxpolicy.progress import Progress
 
 
@@ -54,13 +55,13 @@ def pose_error(pred: np.ndarray, true: np.ndarray, symmetry: int) -> tuple[float
 
 
 def diagnose(
-    model: Any, task: str, seeds: Sequence[int], image_size: int = 128, progress: bool = True
+    predictor: CloudPredictor, task: str, seeds: Sequence[int], image_size: int = 128, progress: bool = True
 ) -> dict[str, Any]:
-    """Per-phase errors and the phase-0 right-object rate of ``model`` on the experts of ``seeds``."""
+    """Per-phase errors and the phase-0 right-object rate of a trained model (``predictor``) on the
+    experts of ``seeds``."""
     import pytax
 
-    n_phases = int(model.cfg.n_phases)
-    use_rgb = bool(getattr(model.cfg, "use_rgb", False))
+    use_rgb = predictor.use_rgb
     rot: dict[int, list[float]] = {}
     folded: dict[int, list[float]] = {}
     trans: dict[int, list[float]] = {}
@@ -87,8 +88,8 @@ def diagnose(
         for s in samples:
             k = int(s["phase_index"])
             rgb = (s["action_rgb"], s["anchor_rgb"]) if use_rgb else (None, None)
-            t_hat = model.predict(s["action_points"], s["anchor_points"], k, n_phases, *rgb)
-            pred = t_hat @ np.asarray(s["T_action"], np.float64)
+            pts = (s["action_points"], s["anchor_points"])
+            pred = predictor.predict_tcp(*pts, k, *rgb, tcp_pose=s["T_action"])
             true = np.asarray(s["T_next"], np.float64)
             r, f, t = pose_error(pred, true, int(s.get("symmetry", 1)))
             rot.setdefault(k, []).append(r)
@@ -158,9 +159,9 @@ def _cmd(args: argparse.Namespace) -> int:
     from taxpolicy.model import load_checkpoint
 
     torch.set_num_threads(max(1, args.threads))
-    model = load_checkpoint(args.checkpoint)
+    predictor = CloudPredictor(load_checkpoint(args.checkpoint))
     seeds = eval_seeds(args.episodes, args.seed)
-    d = diagnose(model, args.task, seeds, args.image_size, not args.no_progress)
+    d = diagnose(predictor, args.task, seeds, args.image_size, not args.no_progress)
     d["checkpoint"] = str(Path(args.checkpoint))
     print(format_diagnosis(d))
     if args.out:

@@ -113,18 +113,17 @@ class ModelPredictor:
     returned as T_hat = T_next @ inv(T_grip) so both go through the same composition)."""
 
     def __init__(self, model: Any) -> None:
+        from taxpolicy.predictor import CloudPredictor  # lazy: the oracle and fakes need no torch
+
         self.model = model
-        self.n_phases = int(model.cfg.n_phases)
-        self.use_rgb = bool(getattr(model.cfg, "use_rgb", False))
-        self.is_baseline = model.cfg.arch == "baseline"
+        self.cloud = CloudPredictor(model)
+        self.n_phases = self.cloud.n_phases
+        self.use_rgb = self.cloud.use_rgb
 
     def __call__(self, clouds: dict[str, np.ndarray], phase_index: int, obs: Mapping[str, Any]) -> np.ndarray:
-        args = (clouds["action_points"], clouds["anchor_points"], phase_index, self.n_phases)
+        args = (clouds["action_points"], clouds["anchor_points"], phase_index)
         rgb = {"action_rgb": clouds["action_rgb"], "anchor_rgb": clouds["anchor_rgb"]}
-        if self.is_baseline:
-            tcp = self.model.predict_tcp(*args, **rgb)
-            return tcp @ np.linalg.inv(np.asarray(obs["gripper_pose"], np.float64))
-        return self.model.predict(*args, **rgb)
+        return self.cloud.predict(*args, **rgb, tcp_pose=obs.get("gripper_pose"))
 
 
 class OraclePredictor:

@@ -7,15 +7,12 @@ from taxpolicy.evaluate import eval_seeds
 IMG = 32
 
 
-class Cfg:
+class Replay:
+    """A ``CloudPredictor`` stand-in: the expert's own next poses as T_hat, in the order the diagnosis
+    asks for them, composed with the TCP pose the diagnosis passes."""
+
     n_phases = 1
     use_rgb = False
-
-
-class Replay:
-    """Predicts the expert's own next poses, in the order the diagnosis asks for them."""
-
-    cfg = Cfg()
 
     def __init__(self, samples, offset=(0.0, 0.0, 0.0)):
         self.t_hats = []
@@ -24,8 +21,8 @@ class Replay:
             t[:3, 3] += offset
             self.t_hats.append(t @ np.linalg.inv(s["T_action"]))
 
-    def predict(self, action, anchor, k, n_phases, *rgb):
-        return self.t_hats.pop(0)
+    def predict_tcp(self, action, anchor, k, action_rgb=None, anchor_rgb=None, tcp_pose=None):
+        return self.t_hats.pop(0) @ tcp_pose
 
 
 def _expert_samples(seeds):

@@ -8,6 +8,7 @@ from _taxpose_tiny import tiny_config
 from taxpolicy.model import GripperBaseline, TaxPoseModel, build_model, load_checkpoint
 from taxpolicy.model.dgcnn import knn_graph
 from taxpolicy.model.heads import phase_onehot
+from taxpolicy.predictor import CloudPredictor
 from taxpolicy.synthetic import synthetic_samples
 from taxpolicy.train import evaluate, train
 
@@ -101,10 +102,11 @@ def test_rgb_early_fusion_checkpoint_round_trip(tmp_path):
     model = load_checkpoint(tmp_path)
     assert model.config.model.rgb_edges and model.encoder_anchor.in_channels == 6
     s = samples[0]
-    args = (s["action_points"], s["anchor_points"], 0, 2, s["action_rgb"], s["anchor_rgb"])
-    np.testing.assert_allclose(model.predict(*args), result.model.predict(*args), atol=1e-9)
+    args = (s["action_points"], s["anchor_points"], 0, s["action_rgb"], s["anchor_rgb"])
+    loaded, trained = CloudPredictor(model), CloudPredictor(result.model)
+    np.testing.assert_allclose(loaded.predict(*args), trained.predict(*args), atol=1e-9)
     grey = np.full_like(s["anchor_rgb"], 128)
-    assert not np.allclose(model.predict(*args[:5], grey), model.predict(*args), atol=1e-9)
+    assert not np.allclose(loaded.predict(*args[:4], grey), loaded.predict(*args), atol=1e-9)
 
 
 def test_checkpoint_and_predict_on_raw_clouds(tmp_path):
@@ -114,12 +116,13 @@ def test_checkpoint_and_predict_on_raw_clouds(tmp_path):
     model = load_checkpoint(tmp_path / "checkpoint.pt")
     assert isinstance(model, TaxPoseModel) and model.config.to_dict() == result.config.to_dict()
     s = samples[1]
-    t_hat = model.predict(s["action_points"], s["anchor_points"], 1, 2)  # raw clouds, 300/600 points
+    loaded = CloudPredictor(model)
+    t_hat = loaded.predict(s["action_points"], s["anchor_points"], 1)  # raw clouds, 300/600 points
     assert t_hat.dtype == np.float64 and _is_rigid(t_hat)
-    t_same = result.model.predict(s["action_points"], s["anchor_points"], 1, 2)
+    t_same = CloudPredictor(result.model).predict(s["action_points"], s["anchor_points"], 1)
     np.testing.assert_allclose(t_hat, t_same, atol=1e-9)
     with pytest.raises(ValueError):
-        model.predict(s["action_points"], s["anchor_points"], 0, 3)
+        loaded.predict(s["action_points"], s["anchor_points"], 2)  # a 2-phase model
     assert (tmp_path / "config.json").exists() and (tmp_path / "metrics.csv").read_text().count("\n") >= 2
 
 
@@ -131,7 +134,7 @@ def test_baseline_trains_and_predicts_a_pose(tmp_path):
     model = load_checkpoint(tmp_path)
     assert isinstance(model, GripperBaseline)
     s = samples[0]
-    assert _is_rigid(model.predict_tcp(s["action_points"], s["anchor_points"], 0, 2))
+    assert _is_rigid(CloudPredictor(model).predict_tcp(s["action_points"], s["anchor_points"], 0))
 
 
 def test_paper_model_builds_with_authors_sizes():

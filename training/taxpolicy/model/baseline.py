@@ -3,15 +3,11 @@ regressing the next TCP pose directly (translation + 6D rotation, Zhou et al. 20
 
 from __future__ import annotations
 
-from typing import Any
-
-import numpy as np
 import torch
 from torch import nn
 
 from taxpolicy.config import ModelConfig
 from taxpolicy.model.dgcnn import DGCNN, knn_graph
-from taxpolicy.model.heads import phase_onehot
 from taxpolicy.model.svd import make_pose
 
 
@@ -56,30 +52,3 @@ class GripperBaseline(nn.Module):
         r = rotation_from_6d(out[:, 3:]).double()
         t_world = origin.squeeze(1).double() + t_model.double() / s
         return {"t_model": t_model, "origin": origin, "R": r, "T_world": make_pose(r, t_world)}
-
-    @torch.no_grad()
-    def predict_tcp(
-        self,
-        action_points: Any,
-        anchor_points: Any,
-        phase_index: int,
-        n_phases: int,
-        action_rgb: Any = None,
-        anchor_rgb: Any = None,
-    ) -> np.ndarray:
-        """The predicted next TCP pose (4, 4) float64 in the world frame (not a delta)."""
-        from taxpolicy.data import prepare_cloud
-
-        if n_phases != self.cfg.n_phases:
-            raise ValueError(f"model was trained for {self.cfg.n_phases} phases, got n_phases={n_phases}")
-        xa, _ = prepare_cloud(action_points, action_rgb, self.cfg.n_points)
-        xb, _ = prepare_cloud(anchor_points, anchor_rgb, self.cfg.n_points)
-        was_training = self.training
-        self.eval()
-        try:
-            dev = next(self.parameters()).device
-            scene = torch.from_numpy(np.concatenate([xa, xb]))[None].to(dev)
-            out = self(scene, phase_onehot(torch.tensor([phase_index]), n_phases).to(dev))
-        finally:
-            self.train(was_training)
-        return out["T_world"][0].cpu().numpy().astype(np.float64)

@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Any
-
-import numpy as np
 import torch
 from torch import nn
 
 from taxpolicy.config import ModelConfig
 from taxpolicy.model.dgcnn import DGCNN, knn_graph
 from taxpolicy.model.frames import model_to_world
-from taxpolicy.model.heads import ResidualFlowHead, RGBFusion, phase_onehot, svd_weights
+from taxpolicy.model.heads import ResidualFlowHead, RGBFusion, svd_weights
 from taxpolicy.model.svd import two_way_svd
 from taxpolicy.model.transformer import CrossTransformer
 
@@ -101,38 +98,3 @@ class TaxPoseModel(nn.Module):
             "T_world": model_to_world(t_model, origin, s),
             "origin": origin,
         }
-
-    @torch.no_grad()
-    def predict(
-        self,
-        action_points: Any,
-        anchor_points: Any,
-        phase_index: int,
-        n_phases: int,
-        action_rgb: Any = None,
-        anchor_rgb: Any = None,
-    ) -> np.ndarray:
-        """T_hat (4, 4) float64: the world-frame transform to apply to the action cloud (and to the
-        current TCP pose: T_next = T_hat @ T_action). Raw world-frame clouds of any size are
-        down-sampled to ``n_points`` with the training pipeline (seed 0); RGB is uint8 or [0, 1]."""
-        from taxpolicy.data import prepare_cloud
-
-        if n_phases != self.cfg.n_phases:
-            raise ValueError(f"model was trained for {self.cfg.n_phases} phases, got n_phases={n_phases}")
-        n = self.cfg.n_points
-        xa, ca = prepare_cloud(action_points, action_rgb, n)
-        xb, cb = prepare_cloud(anchor_points, anchor_rgb, n)
-        was_training = self.training
-        self.eval()
-        try:
-            dev = next(self.parameters()).device
-            out = self(
-                torch.from_numpy(xa)[None].to(dev),
-                torch.from_numpy(xb)[None].to(dev),
-                phase_onehot(torch.tensor([phase_index]), n_phases).to(dev),
-                torch.from_numpy(ca)[None].to(dev) if self.cfg.use_rgb else None,
-                torch.from_numpy(cb)[None].to(dev) if self.cfg.use_rgb else None,
-            )
-        finally:
-            self.train(was_training)
-        return out["T_world"][0].cpu().numpy().astype(np.float64)

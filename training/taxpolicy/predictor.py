@@ -1,0 +1,97 @@
+"""A trained model behind one call: raw world-frame clouds in, a pose out.
+
+The networks in ``taxpolicy.model`` take prepared tensors only. ``CloudPredictor`` does the preparation
+that turns a raw observation into those tensors, the same as the training pipeline's: each cloud is
+down-sampled (or padded) to ``cfg.n_points`` with ``data.prepare_cloud`` (seed 0), RGB (uint8 or
+[0, 1]) is scaled to [0, 1], and the tensors go to the model's device; the model runs in eval mode
+without gradients.
+
+Both architectures answer both questions: T_hat, the world-frame transform to apply to the current
+TCP pose (T_next = T_hat @ T_tcp), and the next TCP pose itself. TAX-Pose predicts T_hat and the
+gripper-centric baseline the next TCP pose, so the other form needs the current TCP pose.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from taxpolicy.data import prepare_cloud
+from taxpolicy.model.heads import phase_onehot
+
+
+class CloudPredictor:
+    """Wraps a trained ``TaxPoseModel`` or ``GripperBaseline`` (``model.cfg`` is its ``ModelConfig``)."""
+
+    def __init__(self, model: nn.Module) -> None:
+        self.model = model
+        self.cfg = model.cfg
+        self.n_phases = int(self.cfg.n_phases)
+        self.use_rgb = bool(getattr(self.cfg, "use_rgb", False))
+        self.is_baseline = self.cfg.arch == "baseline"
+
+    def predict(
+        self,
+        action_points: Any,
+        anchor_points: Any,
+        phase_index: int,
+        action_rgb: Any = None,
+        anchor_rgb: Any = None,
+        tcp_pose: Any = None,
+    ) -> np.ndarray:
+        """T_hat (4, 4) float64. ``tcp_pose``, the current TCP pose, is needed for the baseline only."""
+        tcp = self._tcp(tcp_pose) if self.is_baseline else None
+        out = self._forward(action_points, anchor_points, phase_index, action_rgb, anchor_rgb)
+        return out if tcp is None else out @ np.linalg.inv(tcp)
+
+    def predict_tcp(
+        self,
+        action_points: Any,
+        anchor_points: Any,
+        phase_index: int,
+        action_rgb: Any = None,
+        anchor_rgb: Any = None,
+        tcp_pose: Any = None,
+    ) -> np.ndarray:
+        """The next TCP pose (4, 4) float64. ``tcp_pose`` is needed for TAX-Pose only."""
+        tcp = None if self.is_baseline else self._tcp(tcp_pose)
+        out = self._forward(action_points, anchor_points, phase_index, action_rgb, anchor_rgb)
+        return out if tcp is None else out @ tcp
+
+    def _tcp(self, tcp_pose: Any) -> np.ndarray:
+        if tcp_pose is None:
+            arch = "baseline" if self.is_baseline else "TAX-Pose"
+            raise ValueError(f"the {arch} model needs the current TCP pose (tcp_pose) for this prediction")
+        return np.asarray(tcp_pose, np.float64)
+
+    @torch.no_grad()
+    def _forward(
+        self, action_points: Any, anchor_points: Any, phase_index: int, action_rgb: Any, anchor_rgb: Any
+    ) -> np.ndarray:
+        """The model's own output, ``T_world`` (4, 4) float64, for one raw sample."""
+        phase = phase_onehot(torch.tensor([phase_index]), self.n_phases)  # ValueError when out of range
+        n = self.cfg.n_points
+        xa, ca = prepare_cloud(action_points, action_rgb, n)
+        xb, cb = prepare_cloud(anchor_points, anchor_rgb, n)
+        model = self.model
+        was_training = model.training
+        model.eval()
+        try:
+            dev = next(model.parameters()).device
+            if self.is_baseline:
+                scene = torch.from_numpy(np.concatenate([xa, xb]))[None].to(dev)
+                out = model(scene, phase.to(dev))
+            else:
+                out = model(
+                    torch.from_numpy(xa)[None].to(dev),
+                    torch.from_numpy(xb)[None].to(dev),
+                    phase.to(dev),
+                    torch.from_numpy(ca)[None].to(dev) if self.use_rgb else None,
+                    torch.from_numpy(cb)[None].to(dev) if self.use_rgb else None,
+                )
+        finally:
+            model.train(was_training)
+        return out["T_world"][0].cpu().numpy().astype(np.float64)
