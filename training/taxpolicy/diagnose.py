@@ -156,7 +156,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def _cmd(args: argparse.Namespace) -> int:
     import torch
 
-    from taxpolicy.model import load_checkpoint
+    from taxpolicy.checkpoint import load_checkpoint
 
     torch.set_num_threads(max(1, args.threads))
     predictor = CloudPredictor(load_checkpoint(args.checkpoint))

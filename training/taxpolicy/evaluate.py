@@ -158,7 +158,7 @@ def make_predictor(checkpoint: str | Path | None) -> Predictor:
     that execution alone allows)."""
     if checkpoint is None:
         return OraclePredictor()
-    from taxpolicy.model import load_checkpoint
+    from taxpolicy.checkpoint import load_checkpoint
 
     return ModelPredictor(load_checkpoint(checkpoint))
 

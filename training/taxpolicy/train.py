@@ -2,7 +2,8 @@
 
 ``train(config, samples_train, samples_val, out_dir)`` trains one model per task (all phases) on
 in-memory samples (sample dicts or ``taxpolicy.data`` arrays) and writes ``out_dir/checkpoint.pt``
-(weights, optimiser state and the full config), ``out_dir/config.json`` and ``out_dir/metrics.csv``.
+(weights, optimiser state and the full config; ``taxpolicy.checkpoint``), ``out_dir/config.json`` and
+``out_dir/metrics.csv``.
 Validation reports the rotation error (deg) and translation error (mm) of the predicted next TCP
 pose, T_hat @ T_action against T_next, overall and per phase, on un-augmented held-out samples; the
 rotation error both strict and folded over the phase's symmetric goals (``rot_deg_folded``).
@@ -31,6 +32,7 @@ import torch
 import torch.distributed as dist
 from torch import nn
 
+from taxpolicy.checkpoint import CHECKPOINT_NAME, resume_checkpoint, save_checkpoint
 from taxpolicy.config import AUGMENTATIONS, Config, get_config
 from taxpolicy.data import KeyframeDataset, load_demos, preprocess_samples, split_by_demo
 from taxpolicy.losses import baseline_loss, pose_errors, taxpose_loss
@@ -212,14 +214,9 @@ def train(
     sched = torch.optim.lr_scheduler.LambdaLR(optim, lr_lambda(config, tcfg.steps))
     gen = torch.Generator().manual_seed(tcfg.seed * 1_000_003 + rank)
     start_step = 0
-    ckpt_path = out_dir / "checkpoint.pt"
+    ckpt_path = out_dir / CHECKPOINT_NAME
     if resume and ckpt_path.exists():
-        ckpt = torch.load(ckpt_path, map_location=dev, weights_only=False)
-        model.load_state_dict(ckpt["model"])
-        optim.load_state_dict(ckpt["optimizer"])
-        sched.load_state_dict(ckpt["scheduler"])
-        start_step = int(ckpt["step"])
-        gens = ckpt.get("generators") or []
+        start_step, gens = resume_checkpoint(ckpt_path, model, optim, sched, dev)
         if rank < len(gens):
             gen.set_state(gens[rank])
     if distributed:
@@ -254,17 +251,9 @@ def train(
             gens = gathered
         if not is_main:
             return
-        state = {
-            "model": core.state_dict(),
-            "optimizer": optim.state_dict(),
-            "scheduler": sched.state_dict(),
-            "step": step,
-            "config": config.to_dict(),
-            "generators": gens,
-        }
-        tmp = ckpt_path.with_suffix(".tmp")
-        torch.save(state, tmp)
-        os.replace(tmp, ckpt_path)
+        save_checkpoint(
+            ckpt_path, model=core, optimizer=optim, scheduler=sched, step=step, config=config, generators=gens
+        )
 
     t0 = time.perf_counter()
     desc = f"train {config.task or config.name}"
@@ -440,7 +429,7 @@ def _cmd(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
     )
     if rank == 0:
-        msg = f"trained {result.step} steps -> {Path(args.out) / 'checkpoint.pt'}"
+        msg = f"trained {result.step} steps -> {Path(args.out) / CHECKPOINT_NAME}"
         if result.val:
             msg += f"; val rot {result.val['rot_deg']:.2f} deg, trans {result.val['trans_mm']:.1f} mm"
         print(msg)

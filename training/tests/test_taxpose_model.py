@@ -5,7 +5,8 @@ import pytest
 import torch
 from _taxpose_tiny import tiny_config
 
-from taxpolicy.model import GripperBaseline, TaxPoseModel, build_model, load_checkpoint
+from taxpolicy.checkpoint import load_checkpoint
+from taxpolicy.model import GripperBaseline, TaxPoseModel, build_model
 from taxpolicy.model.dgcnn import knn_graph
 from taxpolicy.model.heads import phase_onehot
 from taxpolicy.predictor import CloudPredictor
