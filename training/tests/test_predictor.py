@@ -1,0 +1,79 @@
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+from _taxpose_tiny import tiny_config
+
+from taxpolicy.data import KeyframeDataset, preprocess_samples
+from taxpolicy.model import GripperBaseline, TaxPoseModel
+from taxpolicy.policy import ModelPredictor
+from taxpolicy.predictor import CloudPredictor
+from taxpolicy.synthetic import synthetic_samples
+from taxpolicy.train import forward_batch
+
+
+def _models():
+    cfg = tiny_config()
+    torch.manual_seed(0)
+    taxpose = TaxPoseModel(dataclasses.replace(cfg.model, use_rgb=True)).eval()
+    baseline = GripperBaseline(dataclasses.replace(cfg.model, arch="baseline")).eval()
+    # the zero-initialised last layer would predict the same rotation for every scene
+    torch.nn.init.normal_(baseline.mlp[-1].weight, std=0.1)
+    return cfg, taxpose, baseline
+
+
+def _raw(s):
+    return (s["action_points"], s["anchor_points"], int(s["phase_index"]), s["action_rgb"], s["anchor_rgb"])
+
+
+def test_raw_clouds_are_prepared_as_for_training():
+    """A raw sample (300/600 points, uint8 RGB) gives what the model computes on the training
+    pipeline's arrays of the same sample (down-sampled with the data seed 0, RGB in [0, 1])."""
+    cfg, taxpose, _ = _models()
+    s = synthetic_samples(1, seed=3)[1]
+    assert cfg.data.n_points == taxpose.cfg.n_points and cfg.data.seed == 0
+    batch = KeyframeDataset(preprocess_samples([s], cfg.data), "none").batch([0])
+    with torch.no_grad():
+        want = forward_batch(taxpose, batch, torch.device("cpu"))["T_world"][0].numpy()
+    np.testing.assert_allclose(CloudPredictor(taxpose).predict(*_raw(s)), want, rtol=0, atol=1e-9)
+    grey = np.full_like(s["anchor_rgb"], 128)
+    assert not np.allclose(CloudPredictor(taxpose).predict(*_raw(s)[:4], grey), want, atol=1e-6)
+
+
+def test_both_architectures_give_both_forms():
+    """T_hat and the next TCP pose are one prediction: T_next = T_hat @ T_tcp for either model."""
+    _, taxpose, baseline = _models()
+    s = synthetic_samples(1, seed=4)[0]
+    tcp = s["T_action"]
+    for model in (taxpose, baseline):
+        p = CloudPredictor(model)
+        t_hat, t_next = p.predict(*_raw(s), tcp_pose=tcp), p.predict_tcp(*_raw(s), tcp_pose=tcp)
+        assert t_hat.dtype == t_next.dtype == np.float64
+        np.testing.assert_allclose(t_hat @ tcp, t_next, rtol=0, atol=1e-9)
+        assert not np.allclose(t_hat, np.eye(4), atol=1e-3)
+    with pytest.raises(ValueError, match="tcp_pose"):
+        CloudPredictor(baseline).predict(*_raw(s))
+    with pytest.raises(ValueError, match="tcp_pose"):
+        CloudPredictor(taxpose).predict_tcp(*_raw(s))
+    with pytest.raises(ValueError, match="phase index"):
+        CloudPredictor(taxpose).predict(s["action_points"], s["anchor_points"], 2)  # a 2-phase model
+
+
+def test_prediction_runs_in_eval_mode_and_restores_the_mode():
+    _, taxpose, _ = _models()
+    s = synthetic_samples(1, seed=5)[0]
+    want = CloudPredictor(taxpose).predict(*_raw(s))
+    taxpose.train()
+    assert np.array_equal(CloudPredictor(taxpose).predict(*_raw(s)), want) and taxpose.training
+
+
+def test_policy_model_predictor_returns_t_hat_for_both_architectures():
+    _, taxpose, baseline = _models()
+    s = synthetic_samples(1, seed=6)[1]
+    clouds = {k: s[k] for k in ("action_points", "anchor_points", "action_rgb", "anchor_rgb")}
+    obs = {"gripper_pose": s["T_action"]}
+    for model in (taxpose, baseline):
+        got = ModelPredictor(model)(clouds, 1, obs)
+        assert np.array_equal(got, CloudPredictor(model).predict(*_raw(s), tcp_pose=s["T_action"]))
+    assert ModelPredictor(taxpose).use_rgb and not ModelPredictor(baseline).use_rgb
