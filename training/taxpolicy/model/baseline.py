@@ -21,7 +21,9 @@ def rotation_from_6d(d6: torch.Tensor) -> torch.Tensor:
 
 
 class GripperBaseline(nn.Module):
-    """forward(scene (B, N, 3), phase one-hot (B, P)) -> predicted next TCP pose in the world frame."""
+    """forward(scene (B, N, 3), phase one-hot (B, P)) -> predicted next TCP pose in the world frame.
+    The scene is the prepared action and anchor clouds concatenated; raw observations go through
+    ``taxpolicy.predictor.CloudPredictor``."""
 
     predicts = "tcp"
 

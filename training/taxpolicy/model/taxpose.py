@@ -22,6 +22,9 @@ class TaxPoseModel(nn.Module):
 
     With ``use_rgb`` the per-point colour is fused late (``RGBFusion`` after each DGCNN) and, with
     ``rgb_edges`` as well, early: the DGCNN edges are built from [xyz, rgb] (the kNN graph stays on xyz).
+
+    Inputs are prepared tensors (``cfg.n_points`` points, RGB in [0, 1]); raw observations go through
+    ``taxpolicy.predictor.CloudPredictor``.
     """
 
     def __init__(self, cfg: ModelConfig) -> None:
