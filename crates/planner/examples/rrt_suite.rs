@@ -190,7 +190,7 @@ fn main() {
         if r.success() {
             ok += 1;
             wps += r.path.len();
-            len += planner::rrt_connect::path_length(&r.path);
+            len += planner::state_space::path_length(&r.path);
             dur += r.trajectory.duration();
             let fine = o.edge_resolution / 10.0;
             let free = planner

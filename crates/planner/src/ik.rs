@@ -2,11 +2,12 @@
 //! the 6×7 geometric Jacobian, joint limits by clamping, seeded random restarts.
 
 use nalgebra::{Isometry3, Matrix6, Vector6};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::{PlanFailure, PlannerError};
 use crate::robot::{JointVector, Panda, DOF};
+use crate::state_space::{dist2, JointSpace};
 
 /// IK settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,11 +51,6 @@ fn residual(current: &Isometry3<f64>, target: &Isometry3<f64>) -> Vector6<f64> {
 fn converged(e: &Vector6<f64>, o: &IkOptions) -> bool {
     e.fixed_rows::<3>(0).norm() < o.position_tolerance
         && e.fixed_rows::<3>(3).norm() < o.orientation_tolerance
-}
-
-/// Squared joint-space distance used to rank solutions.
-pub(crate) fn dist2(a: &JointVector, b: &JointVector) -> f64 {
-    (0..DOF).map(|i| (a[i] - b[i]) * (a[i] - b[i])).sum()
 }
 
 pub(crate) fn validate_pose(p: &Isometry3<f64>) -> Result<(), PlannerError> {
@@ -177,8 +173,7 @@ impl Panda {
     }
 
     fn random_q(&self, rng: &mut ChaCha8Rng) -> JointVector {
-        let (lo, hi) = (self.lower_limits(), self.upper_limits());
-        std::array::from_fn(|i| rng.random_range(lo[i]..=hi[i]))
+        JointSpace::of(self).sample_uniform(rng)
     }
 
     fn check_ik_input(

@@ -13,12 +13,15 @@
 //! * [`collision`], [`world`], [`shape`], [`narrow_phase`]: parry3d checks of posed link
 //!   primitives against a named [`CollisionWorld`] (BVH broad phase), attached objects,
 //!   self-collision and per-query [`AllowedContacts`].
-//! * [`validity`]: padded-then-exact state and edge validity used by the planners.
-//! * [`scenes`]: the seeded table-top scene and problem suite used by tests and benches.
-//! * [`mod@rrt_connect`], [`smooth`]: seeded RRT-Connect with a goal set, shortcutting and
+//! * [`state_space`]: joint-space distance, interpolation, bounds and edge sampling.
+//! * [`validity`]: state validity and edge (motion) validity, padded-then-exact, the
+//!   only view of the world the planners get.
+//! * [`motion_planner`], [`mod@rrt_connect`], [`smooth`]: the [`MotionPlanner`] interface,
+//!   seeded RRT-Connect with a goal set behind it, shortcutting and
 //!   velocity/acceleration-limited time parameterization.
 //! * [`request`]: [`Planner::plan_to_pose`], the whole pipeline with the straight-line
 //!   first, goal perturbation and post-grasp z-offset heuristics.
+//! * [`scenes`]: the seeded table-top scene and problem suite used by tests and benches.
 //!
 //! Poses are `nalgebra::Isometry3<f64>` in the world frame; units are metres, radians and
 //! seconds. Everything random takes a seed, and the same seed gives a bit-identical path.
@@ -66,6 +69,7 @@ pub mod collision;
 pub mod convert;
 pub mod error;
 pub mod ik;
+pub mod motion_planner;
 pub mod narrow_phase;
 pub mod request;
 pub mod robot;
@@ -73,6 +77,7 @@ pub mod rrt_connect;
 pub mod scenes;
 pub mod shape;
 pub mod smooth;
+pub mod state_space;
 pub mod urdf;
 pub mod validity;
 pub mod world;
@@ -83,15 +88,17 @@ pub use collision::{
 };
 pub use error::{PlanFailure, PlannerError};
 pub use ik::IkOptions;
+pub use motion_planner::{MotionPlanner, SolveStats};
 pub use request::{
     plan_to_pose, HeuristicsReport, PlanOptions, PlanResult, PlanStats, Planner, Workspace,
     DEFAULT_PADDING,
 };
 pub use robot::{JointVector, Panda, PandaFrame, DOF, FINGER_OPEN, FRAME_NAMES, HOME, NUM_FRAMES};
-pub use rrt_connect::{rrt_connect, RrtOptions, RrtStats};
+pub use rrt_connect::{rrt_connect, RrtConnect, RrtOptions, RrtStats};
 pub use smooth::{shortcut, time_parameterize, time_parameterize_with_corners, Trajectory};
+pub use state_space::JointSpace;
 pub use urdf::{
     CollisionPrimitive, Geometry, Inertial, JointKind, JointLimits, JointModel, LinkModel, Mimic,
     RobotModel, PANDA_URDF,
 };
-pub use validity::{PaddedValidity, Validity};
+pub use validity::{MotionValidity, PaddedValidity, StateValidity, Validity};

@@ -14,7 +14,7 @@ use crate::ik::{validate_pose, validate_q, IkOptions};
 use crate::robot::{JointVector, Panda, DOF, FINGER_OPEN};
 use crate::rrt_connect::{rrt_connect, RrtOptions};
 use crate::smooth::{shortcut, time_parameterize_with_corners, Trajectory};
-use crate::validity::{PaddedValidity, Validity};
+use crate::validity::{MotionValidity, PaddedValidity, StateValidity};
 
 /// Default inflation of the robot's shapes while planning (m). Paths are validated at
 /// `edge_resolution` against the padded robot so that the unpadded robot is also free

@@ -1,16 +1,19 @@
 //! Seeded bidirectional RRT-Connect in joint space (Kuffner & LaValle 2000) with a goal
 //! *set*: every collision-free IK solution is a root of the goal tree, so the planner can
-//! reach whichever arm posture is easiest.
+//! reach whichever arm posture is easiest. [`RrtConnect`] is the [`MotionPlanner`] the
+//! request pipeline uses.
 
 use std::time::{Duration, Instant};
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::PlanFailure;
-use crate::ik::dist2;
+pub use crate::motion_planner::SolveStats as RrtStats;
+use crate::motion_planner::{MotionPlanner, SolveStats};
 use crate::robot::JointVector;
-use crate::validity::Validity;
+use crate::state_space::{dist2, JointSpace};
+use crate::validity::{MotionValidity, Validity};
 
 /// RRT-Connect settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,15 +41,6 @@ impl Default for RrtOptions {
             seed: 0,
         }
     }
-}
-
-/// Search statistics.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct RrtStats {
-    /// Iterations used.
-    pub iterations: usize,
-    /// Nodes in both trees at the end.
-    pub nodes: usize,
 }
 
 const ROOT: u32 = u32::MAX;
@@ -96,7 +90,7 @@ enum Extend {
     Reached(usize),
 }
 
-fn extend<V: Validity + ?Sized>(
+fn extend<V: MotionValidity + ?Sized>(
     tree: &mut Tree,
     target: &JointVector,
     cq: &V,
@@ -127,7 +121,7 @@ fn extend<V: Validity + ?Sized>(
     }
 }
 
-fn connect<V: Validity + ?Sized>(
+fn connect<V: MotionValidity + ?Sized>(
     tree: &mut Tree,
     target: &JointVector,
     cq: &V,
@@ -141,8 +135,65 @@ fn connect<V: Validity + ?Sized>(
     }
 }
 
-/// Plans a collision-free joint path from `start` to any of `goals`. Start and goals must
-/// already be collision-free. Returns the raw (unsmoothed) path start..goal.
+/// RRT-Connect as a [`MotionPlanner`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RrtConnect {
+    /// Step, resolution, budgets and seed.
+    pub options: RrtOptions,
+}
+
+impl MotionPlanner for RrtConnect {
+    fn solve<V: Validity + ?Sized>(
+        &self,
+        cq: &V,
+        space: &JointSpace,
+        start: &JointVector,
+        goals: &[JointVector],
+    ) -> (Result<Vec<JointVector>, PlanFailure>, SolveStats) {
+        let opts = &self.options;
+        let mut stats = SolveStats::default();
+        if goals.is_empty() {
+            return (Err(PlanFailure::GoalInCollision), stats);
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+        let t0 = Instant::now();
+        let mut a = Tree::new(std::slice::from_ref(start));
+        let mut b = Tree::new(goals);
+        let mut a_is_start = true;
+        for it in 0..opts.max_iterations {
+            stats.iterations = it + 1;
+            if it % 16 == 15 && t0.elapsed() > opts.time_budget {
+                break;
+            }
+            let sample = space.sample_uniform(&mut rng);
+            let new = match extend(&mut a, &sample, cq, opts) {
+                Extend::Trapped => None,
+                Extend::Advanced(i) | Extend::Reached(i) => Some(i),
+            };
+            if let Some(ia) = new {
+                let qa = a.q[ia];
+                if let Extend::Reached(ib) = connect(&mut b, &qa, cq, opts) {
+                    let mut pa = a.path_to_root(ia);
+                    let pb = b.path_to_root(ib);
+                    pa.reverse();
+                    // pa ends at qa and pb starts at the same configuration.
+                    pa.extend(pb.into_iter().skip(1));
+                    if !a_is_start {
+                        pa.reverse();
+                    }
+                    stats.nodes = a.q.len() + b.q.len();
+                    return (Ok(pa), stats);
+                }
+            }
+            std::mem::swap(&mut a, &mut b);
+            a_is_start = !a_is_start;
+        }
+        stats.nodes = a.q.len() + b.q.len();
+        (Err(PlanFailure::NoPathInBudget), stats)
+    }
+}
+
+/// [`RrtConnect::solve`] with the joint limits given as two vectors.
 pub fn rrt_connect<V: Validity + ?Sized>(
     cq: &V,
     start: &JointVector,
@@ -151,59 +202,19 @@ pub fn rrt_connect<V: Validity + ?Sized>(
     upper: &JointVector,
     opts: &RrtOptions,
 ) -> (Result<Vec<JointVector>, PlanFailure>, RrtStats) {
-    let mut stats = RrtStats::default();
-    if goals.is_empty() {
-        return (Err(PlanFailure::GoalInCollision), stats);
-    }
-    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-    let t0 = Instant::now();
-    let mut a = Tree::new(std::slice::from_ref(start));
-    let mut b = Tree::new(goals);
-    let mut a_is_start = true;
-    for it in 0..opts.max_iterations {
-        stats.iterations = it + 1;
-        if it % 16 == 15 && t0.elapsed() > opts.time_budget {
-            break;
-        }
-        let sample: JointVector = std::array::from_fn(|i| rng.random_range(lower[i]..=upper[i]));
-        let new = match extend(&mut a, &sample, cq, opts) {
-            Extend::Trapped => None,
-            Extend::Advanced(i) | Extend::Reached(i) => Some(i),
-        };
-        if let Some(ia) = new {
-            let qa = a.q[ia];
-            if let Extend::Reached(ib) = connect(&mut b, &qa, cq, opts) {
-                let mut pa = a.path_to_root(ia);
-                let pb = b.path_to_root(ib);
-                pa.reverse();
-                // pa ends at qa and pb starts at the same configuration.
-                pa.extend(pb.into_iter().skip(1));
-                if !a_is_start {
-                    pa.reverse();
-                }
-                stats.nodes = a.q.len() + b.q.len();
-                return (Ok(pa), stats);
-            }
-        }
-        std::mem::swap(&mut a, &mut b);
-        a_is_start = !a_is_start;
-    }
-    stats.nodes = a.q.len() + b.q.len();
-    (Err(PlanFailure::NoPathInBudget), stats)
-}
-
-/// Joint-space path length (sum of Euclidean segment lengths).
-pub fn path_length(path: &[JointVector]) -> f64 {
-    path.windows(2).map(|w| dist2(&w[0], &w[1]).sqrt()).sum()
+    let space = JointSpace {
+        lower: *lower,
+        upper: *upper,
+    };
+    RrtConnect { options: *opts }.solve(cq, &space, start, goals)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::{
-        at, AllowedContacts, CollisionQuery, CollisionWorld, RobotCollider, Shape,
-    };
+    use crate::collision::{AllowedContacts, CollisionQuery, CollisionWorld, RobotCollider, Shape};
     use crate::robot::Panda;
+    use crate::scenes::at;
 
     #[test]
     fn finds_path_around_wall_and_is_deterministic() {

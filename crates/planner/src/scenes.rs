@@ -9,6 +9,11 @@ use crate::collision::{AllowedContacts, CollisionWorld, Shape};
 use crate::request::Planner;
 use crate::robot::{JointVector, Panda, DOF};
 
+/// Translation-only pose, shorthand when building scenes.
+pub fn at(x: f64, y: f64, z: f64) -> Isometry3<f64> {
+    Isometry3::translation(x, y, z)
+}
+
 /// Where the simulator mounts the robot base (RLBench: world (-0.268, 0, 0.752)).
 pub fn rlbench_base_pose() -> Isometry3<f64> {
     Isometry3::translation(-0.268, 0.0, 0.752)

@@ -4,16 +4,15 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::collision::lerp;
 use crate::error::PlannerError;
-use crate::ik::dist2;
 use crate::robot::{JointVector, DOF};
-use crate::validity::Validity;
+use crate::state_space::{dist2, lerp};
+use crate::validity::MotionValidity;
 
 /// Shortcuts a collision-free path: removal of waypoints whose neighbours see each
 /// other, then random partial shortcuts between points on two segments. Seeded and
 /// deterministic; every new edge is checked at `resolution`.
-pub fn shortcut<V: Validity + ?Sized>(
+pub fn shortcut<V: MotionValidity + ?Sized>(
     cq: &V,
     path: &[JointVector],
     resolution: f64,
@@ -67,7 +66,7 @@ pub fn shortcut<V: Validity + ?Sized>(
     p
 }
 
-fn pull_string<V: Validity + ?Sized>(
+fn pull_string<V: MotionValidity + ?Sized>(
     cq: &V,
     p: &[JointVector],
     resolution: f64,
@@ -86,7 +85,7 @@ fn pull_string<V: Validity + ?Sized>(
     out
 }
 
-fn remove_redundant<V: Validity + ?Sized>(cq: &V, p: &mut Vec<JointVector>, resolution: f64) {
+fn remove_redundant<V: MotionValidity + ?Sized>(cq: &V, p: &mut Vec<JointVector>, resolution: f64) {
     let mut k = 1;
     while k + 1 < p.len() {
         if dist2(&p[k - 1], &p[k]) < 1e-12 || cq.edge_free(&p[k - 1], &p[k + 1], resolution) {

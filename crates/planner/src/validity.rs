@@ -1,33 +1,64 @@
-//! State and edge validity for the planners. [`PaddedValidity`] combines an inflated
-//! robot (cheap, conservative) with the nominal robot (exact) so that paths stay valid
-//! when re-checked at a much finer resolution, while still allowing close approaches
-//! such as grasps near a table.
+//! State and edge validity for the planners, kept apart from them as OMPL keeps its
+//! state validity checker and motion validator apart from its planners: a planner only
+//! asks "is this configuration free" and "is this straight edge free", so any checker
+//! can stand behind it. [`PaddedValidity`] combines an inflated robot (cheap,
+//! conservative) with the nominal robot (exact) so that paths stay valid when
+//! re-checked at a much finer resolution, while still allowing close approaches such
+//! as grasps near a table.
 
-use crate::collision::{coarse_to_fine, lerp, segments, CollisionQuery};
+use crate::collision::CollisionQuery;
 use crate::robot::JointVector;
+use crate::state_space::{coarse_to_fine, lerp, segments};
 
-/// What the planners need from a collision checker.
-pub trait Validity: Sync {
+/// State validity (OMPL's `StateValidityChecker`).
+pub trait StateValidity: Sync {
     /// True when `q` is collision-free.
     fn config_free(&self, q: &JointVector) -> bool;
-    /// True when the straight joint-space segment is collision-free (endpoint `a` is
-    /// assumed free).
-    fn edge_free(&self, a: &JointVector, b: &JointVector, resolution: f64) -> bool;
     /// Configuration checks performed so far.
     fn checks(&self) -> u64;
 }
 
-impl Validity for CollisionQuery<'_> {
+/// Edge validity (OMPL's `MotionValidator`).
+pub trait MotionValidity: StateValidity {
+    /// True when the straight joint-space segment is collision-free (endpoint `a` is
+    /// assumed free).
+    fn edge_free(&self, a: &JointVector, b: &JointVector, resolution: f64) -> bool;
+}
+
+/// Everything the planners and the smoother need from a collision checker: state and
+/// edge validity together. Implemented for every type that has both.
+pub trait Validity: StateValidity + MotionValidity {}
+
+impl<T: StateValidity + MotionValidity + ?Sized> Validity for T {}
+
+/// Discrete edge validation: `b`, then the interior samples coarse to fine so that no
+/// joint moves more than `resolution` between samples (OMPL's `DiscreteMotionValidator`).
+pub fn discrete_edge_free<S: StateValidity + ?Sized>(
+    states: &S,
+    a: &JointVector,
+    b: &JointVector,
+    resolution: f64,
+) -> bool {
+    let n = segments(a, b, resolution);
+    if !states.config_free(b) {
+        return false;
+    }
+    coarse_to_fine(n).all(|i| states.config_free(&lerp(a, b, i as f64 / n as f64)))
+}
+
+impl StateValidity for CollisionQuery<'_> {
     fn config_free(&self, q: &JointVector) -> bool {
         !self.in_collision(q)
     }
 
-    fn edge_free(&self, a: &JointVector, b: &JointVector, resolution: f64) -> bool {
-        CollisionQuery::edge_free(self, a, b, resolution)
-    }
-
     fn checks(&self) -> u64 {
         CollisionQuery::checks(self)
+    }
+}
+
+impl MotionValidity for CollisionQuery<'_> {
+    fn edge_free(&self, a: &JointVector, b: &JointVector, resolution: f64) -> bool {
+        discrete_edge_free(self, a, b, resolution)
     }
 }
 
@@ -81,11 +112,17 @@ impl PaddedValidity<'_> {
     }
 }
 
-impl Validity for PaddedValidity<'_> {
+impl StateValidity for PaddedValidity<'_> {
     fn config_free(&self, q: &JointVector) -> bool {
         self.state(q) != State::Hit
     }
 
+    fn checks(&self) -> u64 {
+        self.padded.checks() + self.nominal.checks()
+    }
+}
+
+impl MotionValidity for PaddedValidity<'_> {
     fn edge_free(&self, a: &JointVector, b: &JointVector, resolution: f64) -> bool {
         let n = segments(a, b, resolution);
         let mut near: Vec<usize> = Vec::new();
@@ -110,9 +147,5 @@ impl Validity for PaddedValidity<'_> {
             let t1 = ((i + 1).min(n)) as f64 / nf;
             self.fine_free(a, b, t0, t1, resolution)
         })
-    }
-
-    fn checks(&self) -> u64 {
-        self.padded.checks() + self.nominal.checks()
     }
 }
