@@ -21,7 +21,8 @@
 //!   velocity/acceleration-limited time parameterization.
 //! * [`request`]: [`Planner::plan_to_pose`], the whole pipeline with the straight-line
 //!   first, goal perturbation and post-grasp z-offset heuristics.
-//! * [`scenes`]: the seeded table-top scene and problem suite used by tests and benches.
+//! * `scenes` (feature `test-support`): the seeded table-top scene and problem suite
+//!   used by tests and benches.
 //!
 //! Poses are `nalgebra::Isometry3<f64>` in the world frame; units are metres, radians and
 //! seconds. Everything random takes a seed, and the same seed gives a bit-identical path.
@@ -74,6 +75,7 @@ pub mod narrow_phase;
 pub mod request;
 pub mod robot;
 pub mod rrt_connect;
+#[cfg(any(test, feature = "test-support"))]
 pub mod scenes;
 pub mod shape;
 pub mod smooth;

@@ -1,5 +1,9 @@
 //! Reproducible test and benchmark scenes: an RLBench-like table-top with a shelf and
 //! boxes, and a fixed suite of seeded joint-space planning problems in it.
+//!
+//! A test fixture, not part of the planner: it is compiled for the crate's own unit
+//! tests and behind the `test-support` feature, which the crate's dev-dependency on
+//! itself turns on for its integration tests, benches and examples.
 
 use nalgebra::{Isometry3, Vector3};
 use rand::{Rng, SeedableRng};
