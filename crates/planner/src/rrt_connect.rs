@@ -9,7 +9,6 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::PlanFailure;
-pub use crate::motion_planner::SolveStats as RrtStats;
 use crate::motion_planner::{MotionPlanner, SolveStats};
 use crate::robot::JointVector;
 use crate::state_space::{dist2, JointSpace};
@@ -42,6 +41,9 @@ impl Default for RrtOptions {
         }
     }
 }
+
+/// [`SolveStats`] under the name callers of [`rrt_connect`] already use.
+pub type RrtStats = SolveStats;
 
 const ROOT: u32 = u32::MAX;
 

@@ -36,6 +36,8 @@ impl RobotCollider {
         allowed: &AllowedContacts,
         finger: f64,
     ) -> Result<CollisionQuery<'a>, PlannerError> {
+        // Rules are resolved once into per-obstacle link bitmasks and index pairs: the
+        // per-configuration loop then tests bits instead of matching names.
         let nobs = world.obstacles.len();
         let mut link_mask = vec![0u16; nobs];
         for (i, o) in world.obstacles.iter().enumerate() {
