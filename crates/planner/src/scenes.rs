@@ -1,5 +1,9 @@
 //! Reproducible test and benchmark scenes: an RLBench-like table-top with a shelf and
 //! boxes, and a fixed suite of seeded joint-space planning problems in it.
+//!
+//! A test fixture, not part of the planner: it is compiled for the crate's own unit
+//! tests and behind the `test-support` feature, which the crate's dev-dependency on
+//! itself turns on for its integration tests, benches and examples.
 
 use nalgebra::{Isometry3, Vector3};
 use rand::{Rng, SeedableRng};
@@ -8,6 +12,11 @@ use rand_chacha::ChaCha8Rng;
 use crate::collision::{AllowedContacts, CollisionWorld, Shape};
 use crate::request::Planner;
 use crate::robot::{JointVector, Panda, DOF};
+
+/// Translation-only pose, shorthand when building scenes.
+pub fn at(x: f64, y: f64, z: f64) -> Isometry3<f64> {
+    Isometry3::translation(x, y, z)
+}
 
 /// Where the simulator mounts the robot base (RLBench: world (-0.268, 0, 0.752)).
 pub fn rlbench_base_pose() -> Isometry3<f64> {
