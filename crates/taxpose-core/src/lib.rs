@@ -10,6 +10,7 @@
 //! * [`se3`]: pose conversions, composition, errors and the cross-pose `T* = T_{h+1} T_h^-1`.
 //! * [`keyframe`]: RLBench keypoint discovery (and the authors' pregrasp variant).
 //! * [`phase`], [`episode`], [`dataset`]: task phases, recorded episodes and per-phase samples.
+//! * [`episode_log`]: the MCAP episode log (writer, reader, summary).
 //!
 //! ```
 //! use nalgebra::{Isometry3, Point3, Vector3};
@@ -33,9 +34,9 @@
 
 pub mod dataset;
 pub mod episode;
+pub mod episode_log;
 pub mod error;
 pub mod keyframe;
-pub mod log;
 pub mod neighbors;
 pub mod phase;
 pub mod pointcloud;
@@ -43,14 +44,18 @@ pub mod procrustes;
 pub mod sampling;
 pub mod se3;
 
+/// The former name of [`episode_log`], kept while the Python bindings still import it.
+#[doc(hidden)]
+pub use episode_log as log;
+
 pub use dataset::{keyframe_samples, split_action_anchor, ActionPlacement, PhaseSample};
 pub use episode::{
     Action, BodyPose, CameraImage, Episode, Frame, LabelInfo, LabelKind, Observation,
 };
 pub use episode::{CameraConfig, Event, Geometry, SceneShape};
+pub use episode_log::{read_episode, summarize, write_episode, EpisodeSummary, WriteOptions};
 pub use error::{CoreError, Result};
 pub use keyframe::{detect_keyframes, KeyframeParams, KeyframeVariant};
-pub use log::{read_episode, summarize, write_episode, EpisodeSummary, WriteOptions};
 pub use neighbors::{knn, remove_outliers};
 pub use phase::{GoalSymmetry, PhaseSpec};
 pub use pointcloud::PointCloud;

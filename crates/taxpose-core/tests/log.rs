@@ -1,6 +1,6 @@
 //! MCAP episode log: round trip, determinism, summaries and errors on bad files.
 
-use taxpose_core::log::{
+use taxpose_core::episode_log::{
     read_episode, read_episode_bytes, summarize, summarize_bytes, synthetic_episode, write_episode,
     write_episode_bytes, ObservationFrames, WriteOptions,
 };

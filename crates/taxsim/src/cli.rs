@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use taxpose_core::log::{read_episode, summarize, WriteOptions};
+use taxpose_core::episode_log::{read_episode, summarize, WriteOptions};
 use taxpose_core::CoreError;
 use thiserror::Error;
 

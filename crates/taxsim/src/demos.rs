@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
-use taxpose_core::log::{write_episode, WriteOptions};
+use taxpose_core::episode_log::{write_episode, WriteOptions};
 
 use crate::env::{run_expert, Env, EnvConfig};
 use crate::error::{SimError, SimResult};

@@ -14,7 +14,7 @@ use crate::labels::LabelMap;
 use crate::physics::PhysicsSettings;
 
 /// Arm joint names in chain order (the episode log's `joint_positions` order).
-pub use taxpose_core::log::schema::JOINT_NAMES as ARM_JOINTS;
+pub use taxpose_core::episode_log::schema::JOINT_NAMES as ARM_JOINTS;
 /// Finger joint names (left, right).
 pub const FINGER_JOINTS: [&str; 2] = ["panda_finger_joint1", "panda_finger_joint2"];
 

@@ -3,7 +3,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use taxpose_core::log::{read_episode_bytes, summarize_bytes, write_episode_bytes, WriteOptions};
+use taxpose_core::episode_log::{read_episode_bytes, summarize_bytes, write_episode_bytes, WriteOptions};
 
 fuzz_target!(|data: &[u8]| {
     let _ = summarize_bytes(data);

@@ -12,7 +12,7 @@
 //! * Truncated, corrupted or foreign files are [`CoreError::Log`] errors, never panics.
 //!
 //! ```
-//! use taxpose_core::log::{read_episode_bytes, write_episode_bytes, WriteOptions};
+//! use taxpose_core::episode_log::{read_episode_bytes, write_episode_bytes, WriteOptions};
 //! use taxpose_core::{Episode, Frame};
 //!
 //! let ep = Episode { task: "reach".into(), frames: vec![Frame::default(); 3], ..Default::default() };
@@ -25,6 +25,7 @@ mod reader;
 mod records;
 pub mod schema;
 mod summary;
+#[cfg(feature = "synthetic")]
 mod synthetic;
 mod writer;
 
@@ -37,6 +38,7 @@ use crate::error::{CoreError, Result};
 
 pub use reader::read_episode_bytes;
 pub use summary::{summarize_reader, EpisodeSummary};
+#[cfg(feature = "synthetic")]
 pub use synthetic::synthetic_episode;
 pub use writer::write_episode_to;
 
