@@ -68,10 +68,20 @@ pub fn look_at(eye: [f64; 3], target: [f64; 3], up: [f64; 3]) -> Isometry3<f64> 
     )
 }
 
-/// The five RLBench cameras: front, two over-the-shoulder, overhead (40 degree FOV) and wrist
-/// (60 degrees). RLBench's scene camera poses are not published; these frame the workspace
+/// Names of the cameras of [`default_cameras`], in its order.
+pub const CAMERA_NAMES: [&str; 5] = [
+    "front",
+    "left_shoulder",
+    "right_shoulder",
+    "overhead",
+    "wrist",
+];
+
+/// The five RLBench cameras ([`CAMERA_NAMES`]): front, two over-the-shoulder, overhead (40 degree
+/// FOV) and wrist (60 degrees). RLBench's scene camera poses are not published; these frame the workspace
 /// (centre (0.25, 0, 0.752)) from the same sides.
 pub fn default_cameras(size: u32) -> Vec<CameraSpec> {
+    let [front, left_shoulder, right_shoulder, overhead, wrist_name] = CAMERA_NAMES;
     let c = WORKSPACE_CENTER;
     let look = [c[0], c[1], c[2] + 0.1];
     let stat = |name: &str, pose: Isometry3<f64>| CameraSpec {
@@ -93,21 +103,21 @@ pub fn default_cameras(size: u32) -> Vec<CameraSpec> {
         UnitQuaternion::from_rotation_matrix(&wrist_rot),
     );
     vec![
-        stat("front", look_at([1.45, 0.0, 1.55], look, [0.0, 0.0, 1.0])),
+        stat(front, look_at([1.45, 0.0, 1.55], look, [0.0, 0.0, 1.0])),
         stat(
-            "left_shoulder",
+            left_shoulder,
             look_at([-0.25, 0.75, 1.65], look, [0.0, 0.0, 1.0]),
         ),
         stat(
-            "right_shoulder",
+            right_shoulder,
             look_at([-0.25, -0.75, 1.65], look, [0.0, 0.0, 1.0]),
         ),
         stat(
-            "overhead",
+            overhead,
             look_at([0.3, 0.0, 2.2], [c[0], c[1], c[2]], [1.0, 0.0, 0.0]),
         ),
         CameraSpec {
-            name: "wrist".into(),
+            name: wrist_name.into(),
             width: size,
             height: size,
             fov_y: 60f64.to_radians(),
