@@ -5,7 +5,6 @@ use nalgebra::{Isometry3, Vector3};
 use planner::robot::{JointVector, Panda, DOF};
 use rapier3d::parry::query::intersection_test;
 use rapier3d::prelude::*;
-use taxpose_core::episode::{Geometry, SceneShape};
 use taxpose_core::{BodyPose, LabelKind};
 
 use crate::convert::{to_iso, to_pose};
@@ -527,83 +526,6 @@ impl Sim {
                 pose: to_iso(self.physics.bodies[*h].position()),
             })
             .collect()
-    }
-
-    /// Primitive shapes of every collider, in the frame of the body that carries it, for
-    /// Foxglove's scene view.
-    pub fn scene_shapes(&self) -> Vec<SceneShape> {
-        let mut body_names: std::collections::HashMap<RigidBodyHandle, (String, bool)> = self
-            .robot
-            .bodies
-            .iter()
-            .map(|(n, h)| (*h, (n.clone(), true)))
-            .collect();
-        for o in &self.objects {
-            let fixed = !matches!(o.spec.kind, BodyKind::Dynamic { .. });
-            body_names.insert(o.body, (o.spec.name.clone(), fixed));
-        }
-        let mut out = Vec::new();
-        for (i, (_, c)) in self.physics.colliders.iter().enumerate() {
-            let Some(parent) = c.parent() else { continue };
-            let Some((body_name, fixed)) = body_names.get(&parent) else {
-                continue;
-            };
-            let local = to_iso(c.position_wrt_parent().unwrap_or(&Pose::IDENTITY));
-            let robot = self.robot.bodies.iter().any(|(_, h)| *h == parent);
-            let (frame, pose) = if *fixed && !robot {
-                ("world".to_owned(), to_iso(c.position()))
-            } else {
-                (body_name.clone(), local)
-            };
-            let z_from_y = Isometry3::rotation(Vector3::x() * -std::f64::consts::FRAC_PI_2);
-            let (geometry, pose) = if let Some(b) = c.shape().as_cuboid() {
-                let h = b.half_extents;
-                (
-                    Geometry::Box {
-                        size: [2.0 * h.x as f64, 2.0 * h.y as f64, 2.0 * h.z as f64],
-                    },
-                    pose,
-                )
-            } else if let Some(b) = c.shape().as_ball() {
-                (
-                    Geometry::Sphere {
-                        radius: b.radius as f64,
-                    },
-                    pose,
-                )
-            } else if let Some(cy) = c.shape().as_cylinder() {
-                (
-                    Geometry::Cylinder {
-                        radius: cy.radius as f64,
-                        length: 2.0 * cy.half_height as f64,
-                    },
-                    pose * z_from_y,
-                )
-            } else if let Some(cap) = c.shape().as_capsule() {
-                // Drawn as a cylinder over the capsule's full length.
-                let seg = cap.segment;
-                let len = (seg.b - seg.a).length() as f64 + 2.0 * cap.radius as f64;
-                (
-                    Geometry::Cylinder {
-                        radius: cap.radius as f64,
-                        length: len,
-                    },
-                    pose,
-                )
-            } else {
-                continue;
-            };
-            let label = c.user_data as i32;
-            let rgb = self.labels.color(label);
-            out.push(SceneShape {
-                name: format!("{}/{i}", body_name),
-                frame,
-                pose,
-                geometry,
-                color: [rgb[0], rgb[1], rgb[2], 1.0],
-            });
-        }
-        out
     }
 
     /// Label kind of every collider, for renderers and planners.
