@@ -1,25 +1,26 @@
 //! The simulated world: rapier physics with the Panda multibody, the table and a task's objects,
 //! joint-motor control, and RLBench's "stable fake grasp".
+//!
+//! [`bodies`] turns a scene's objects and springs into rapier bodies; [`grasp`] is the grasp.
 
-use nalgebra::{Isometry3, Vector3};
+mod bodies;
+mod grasp;
+
+use nalgebra::Isometry3;
 use planner::robot::{JointVector, Panda, DOF};
-use rapier3d::parry::query::intersection_test;
 use rapier3d::prelude::*;
 use taxpose_core::{BodyPose, LabelKind};
 
-use crate::convert::{to_iso, to_pose};
+use self::grasp::Attachment;
+use crate::convert::to_iso;
 use crate::error::{SimError, SimResult};
 use crate::labels::LabelMap;
 use crate::physics::PhysicsSettings;
 use crate::robot::{build_robot, RobotBodies};
-use crate::scene::{BodyKind, ObjectSpec, Part, Primitive, SceneSpec, SpringJoint, ROBOT_BASE};
+use crate::scene::{BodyKind, ObjectSpec, SceneSpec, ROBOT_BASE};
 
 /// Finger joint travel (m per finger) of a fully open Panda gripper.
 pub const FINGER_OPEN: f64 = 0.04;
-/// RLBench's attach sensor in the hand frame: 2 cm (x) by 10 cm (finger axis y), spanning
-/// 6.4-10.9 cm past the flange along the approach axis.
-const ATTACH_HALF: [f64; 3] = [0.01, 0.05, 0.0225];
-const ATTACH_CENTER_Z: f64 = 0.0865;
 
 /// A task body in the world.
 #[derive(Debug, Clone)]
@@ -28,12 +29,6 @@ pub struct SimObject {
     pub body: RigidBodyHandle,
     pub colliders: Vec<ColliderHandle>,
     pub label: i32,
-}
-
-#[derive(Debug, Clone)]
-struct Attachment {
-    object: usize,
-    joint: MultibodyJointHandle,
 }
 
 /// Physics world plus everything needed to drive and observe it.
@@ -54,33 +49,6 @@ pub struct Sim {
     pub time: f64,
 }
 
-fn part_shape(p: &Primitive) -> SharedShape {
-    match *p {
-        Primitive::Box { half_extents: h } => {
-            SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32)
-        }
-        Primitive::Sphere { radius } => SharedShape::ball(radius as f32),
-        Primitive::Cylinder {
-            radius,
-            half_height,
-        } => SharedShape::cylinder(half_height as f32, radius as f32),
-        Primitive::Capsule {
-            radius,
-            half_height,
-        } => SharedShape::capsule_z(half_height as f32, radius as f32),
-    }
-}
-
-/// Parts are z-aligned; parry's cylinder is y-aligned.
-fn part_pose(p: &Part) -> Isometry3<f64> {
-    match p.primitive {
-        Primitive::Cylinder { .. } => {
-            p.local * Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2)
-        }
-        _ => p.local,
-    }
-}
-
 impl Sim {
     /// A world with the Panda at `q0` (fingers open) and a task scene.
     pub fn with_scene(
@@ -93,25 +61,6 @@ impl Sim {
             sim.add_spring(s)?;
         }
         Ok(sim)
-    }
-
-    fn add_spring(&mut self, s: &SpringJoint) -> SimResult<()> {
-        let parent = self.object(&s.parent)?.body;
-        let child = self.object(&s.child)?.body;
-        // The free axis of a generic prismatic joint is its frame's x: turn x onto z.
-        let x_to_z = Isometry3::rotation(Vector3::y() * -std::f64::consts::FRAC_PI_2);
-        let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
-            .local_frame1(to_pose(&(s.rest_in_parent * x_to_z)))
-            .local_frame2(to_pose(&x_to_z))
-            .limits(JointAxis::LinX, [s.limits[0] as f32, s.limits[1] as f32])
-            .motor_model(JointAxis::LinX, MotorModel::ForceBased)
-            .motor_position(JointAxis::LinX, 0.0, s.stiffness as f32, s.damping as f32)
-            .motor_max_force(JointAxis::LinX, s.max_force as f32)
-            .contacts_enabled(false);
-        self.physics
-            .impulse_joints
-            .insert(parent, child, joint, true);
-        Ok(())
     }
 
     /// A world with the Panda at `q0` (fingers open) and `objects` at their spec poses.
@@ -161,63 +110,6 @@ impl Sim {
         }
         sim.teleport_arm(q0, FINGER_OPEN)?;
         Ok(sim)
-    }
-
-    fn add_object(&mut self, spec: ObjectSpec) -> SimResult<()> {
-        if self.labels.id(&spec.name).is_some() {
-            return Err(SimError::Scene(format!(
-                "duplicate body name {:?}",
-                spec.name
-            )));
-        }
-        if spec.parts.is_empty() {
-            return Err(SimError::Scene(format!(
-                "body {:?} has no parts",
-                spec.name
-            )));
-        }
-        let label = self
-            .labels
-            .add(&spec.name, spec.label_kind(), spec.graspable, spec.color);
-        let builder = match spec.kind {
-            BodyKind::Dynamic { .. } => RigidBodyBuilder::dynamic().can_sleep(false),
-            BodyKind::Fixed | BodyKind::Visual => RigidBodyBuilder::fixed(),
-        };
-        let body = self.physics.insert_body(builder.pose(to_pose(&spec.pose)));
-        let shapes: Vec<(SharedShape, Isometry3<f64>)> = spec
-            .parts
-            .iter()
-            .map(|p| (part_shape(&p.primitive), part_pose(p)))
-            .collect();
-        let volume: f32 = shapes
-            .iter()
-            .map(|(s, _)| s.mass_properties(1.0).mass())
-            .sum();
-        let mut colliders = Vec::new();
-        for (shape, local) in shapes {
-            let part_volume = shape.mass_properties(1.0).mass();
-            let mut c = ColliderBuilder::new(shape)
-                .position(to_pose(&local))
-                .friction(spec.friction as f32)
-                .user_data(label as u128);
-            c = match spec.kind {
-                BodyKind::Dynamic { mass } => c.mass(mass as f32 * part_volume / volume.max(1e-12)),
-                BodyKind::Fixed => c,
-                BodyKind::Visual => c.sensor(true),
-            };
-            colliders.push(self.physics.colliders.insert_with_parent(
-                c,
-                body,
-                &mut self.physics.bodies,
-            ));
-        }
-        self.objects.push(SimObject {
-            spec,
-            body,
-            colliders,
-            label,
-        });
-        Ok(())
     }
 
     /// Puts the arm at `q` (and the fingers at `finger`) at rest, motors holding it there.
@@ -429,73 +321,6 @@ impl Sim {
                 pose: to_iso(self.physics.bodies[o.body].position()),
             })
             .collect()
-    }
-
-    /// Name of the attached object, if any.
-    pub fn held_object(&self) -> Option<&str> {
-        self.attached
-            .as_ref()
-            .map(|a| self.objects[a.object].spec.name.as_str())
-    }
-
-    /// Graspable objects touching RLBench's attach region between the fingers.
-    pub fn objects_between_fingers(&self) -> Vec<usize> {
-        let region =
-            to_pose(&(self.hand_pose() * Isometry3::translation(0.0, 0.0, ATTACH_CENTER_Z)));
-        let sensor = Cuboid::new(rapier3d::math::Vector::new(
-            ATTACH_HALF[0] as f32,
-            ATTACH_HALF[1] as f32,
-            ATTACH_HALF[2] as f32,
-        ));
-        self.objects
-            .iter()
-            .enumerate()
-            .filter(|(_, o)| o.spec.graspable)
-            .filter(|(_, o)| {
-                o.colliders.iter().any(|&c| {
-                    let col = &self.physics.colliders[c];
-                    intersection_test(&region, &sensor, col.position(), col.shape())
-                        .map(|r| r.intersecting)
-                        .unwrap_or(false)
-                })
-            })
-            .map(|(i, _)| i)
-            .collect()
-    }
-
-    /// Attaches the first graspable object between the fingers with a fixed multibody joint
-    /// (exact, no drift) and freezes the fingers. Returns its name.
-    pub fn grasp(&mut self) -> Option<String> {
-        if self.attached.is_some() {
-            return None;
-        }
-        let &object = self.objects_between_fingers().first()?;
-        let hand_body_pose = *self.physics.bodies[self.robot.hand_body].position();
-        let obj_pose = *self.physics.bodies[self.objects[object].body].position();
-        let rel = hand_body_pose.inverse() * obj_pose;
-        let joint = FixedJointBuilder::new()
-            .local_frame1(rel)
-            .local_frame2(Pose::IDENTITY)
-            .contacts_enabled(false);
-        let handle = self.physics.multibody_joints.insert(
-            self.robot.hand_body,
-            self.objects[object].body,
-            joint,
-            true,
-        )?;
-        self.attached = Some(Attachment {
-            object,
-            joint: handle,
-        });
-        self.freeze_fingers();
-        Some(self.objects[object].spec.name.clone())
-    }
-
-    /// Releases the held object, if any. Returns its name.
-    pub fn release(&mut self) -> Option<String> {
-        let a = self.attached.take()?;
-        self.physics.multibody_joints.remove(a.joint, true);
-        Some(self.objects[a.object].spec.name.clone())
     }
 
     /// Shapes, poses and labels of everything the cameras can see, right now.
