@@ -6,11 +6,10 @@
 //! target until the arm has settled (its end frame waits for that), repeat when the TCP ended
 //! more than 5 mm / 1 degree from the target, then actuate the gripper (close, then attach; or
 //! release, then open).
-
 //!
-//! One file per stage: [`planning`] (the planner and its collision world built from the scene),
-//! [`execution`] (the action-repeat loop, trajectory tracking, settle and gripper), [`recording`]
-//! (frames and the episode), [`rendering`] (cameras and observations) and [`expert`] (a whole
+//! One file per stage: `planning` (the planner and its collision world built from the scene),
+//! `execution` (the action-repeat loop, trajectory tracking, settle and gripper), `recording`
+//! (frames and the episode), `rendering` (cameras and observations) and `expert` (a whole
 //! demonstration).
 
 mod execution;

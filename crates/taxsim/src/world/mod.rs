@@ -1,7 +1,7 @@
 //! The simulated world: rapier physics with the Panda multibody, the table and a task's objects,
 //! joint-motor control, and RLBench's "stable fake grasp".
 //!
-//! [`bodies`] turns a scene's objects and springs into rapier bodies; [`grasp`] is the grasp.
+//! `bodies` turns a scene's objects and springs into rapier bodies; `grasp` is the grasp.
 
 mod bodies;
 mod grasp;
