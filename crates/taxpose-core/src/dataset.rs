@@ -9,7 +9,7 @@
 //! * poses are the TCP pose (`Frame::gripper_pose`); a held object moves rigidly with it, so the
 //!   same `T*` moves the object.
 
-use crate::episode::{Episode, LabelKind};
+use crate::episode::{label_ids, labels_of_kind, Episode, LabelInfo, LabelKind};
 use crate::error::{CoreError, Result};
 use crate::pointcloud::PointCloud;
 use crate::se3::{cross_pose, Pose};
@@ -44,12 +44,77 @@ pub struct PhaseSample {
     pub t_star: Pose,
 }
 
+/// The label ids that make up one phase's two clouds, from a label map alone (no episode), so
+/// that recorded samples and live observations share one rule.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct SplitLabels {
+    /// Labels of the action cloud: the gripper's, plus the phase's action objects unless the
+    /// split is gripper-only (the paper's Table 2 ablation).
+    pub action: Vec<i32>,
+    /// Labels removed from the anchor cloud: background and robot arm, and the gripper in
+    /// phase 0. Every other label, unlabelled points (< 0) included, stays in the anchor.
+    pub removed: Vec<i32>,
+}
+
+impl SplitLabels {
+    /// The split of phase `phase_index` whose action objects are `action_objects` (body names
+    /// of `labels`).
+    pub fn of_phase(
+        labels: &[LabelInfo],
+        phase_index: usize,
+        action_objects: &[String],
+        gripper_only: bool,
+    ) -> Result<Self> {
+        let of_kind = |kind: LabelKind| labels_of_kind(labels, kind);
+        let gripper = of_kind(LabelKind::Gripper);
+        if gripper.is_empty() {
+            return Err(CoreError::InvalidEpisode(
+                "the label map has no gripper labels".into(),
+            ));
+        }
+        let mut action = gripper.clone();
+        if !gripper_only {
+            action.extend(label_ids(labels, action_objects)?);
+        }
+        let mut removed = of_kind(LabelKind::Background);
+        removed.extend(of_kind(LabelKind::RobotArm));
+        if phase_index == 0 {
+            removed.extend(&gripper);
+        }
+        Ok(Self { action, removed })
+    }
+
+    /// Indices of the action and the anchor points among `point_labels`, in order. Either side
+    /// empty is an error naming `phase` (how the caller knows the phase).
+    pub fn indices(&self, point_labels: &[i32], phase: &str) -> Result<(Vec<usize>, Vec<usize>)> {
+        let pick = |keep: &dyn Fn(i32) -> bool| -> Vec<usize> {
+            (0..point_labels.len())
+                .filter(|&i| keep(point_labels[i]))
+                .collect()
+        };
+        let action = pick(&|l| self.action.contains(&l));
+        let anchor = pick(&|l| !self.removed.contains(&l));
+        if action.is_empty() {
+            return Err(CoreError::InvalidEpisode(format!(
+                "phase {phase}: the action cloud is empty (gripper/objects not visible)"
+            )));
+        }
+        if anchor.is_empty() {
+            return Err(CoreError::InvalidEpisode(format!(
+                "phase {phase}: the anchor cloud is empty"
+            )));
+        }
+        Ok((action, anchor))
+    }
+}
+
 /// Action and anchor clouds of one observation for phase `phase_index` of `episode`; the same
-/// code path serves training samples and live policy observations.
+/// rule ([`SplitLabels`]) serves training samples and live policy observations.
 pub fn split_action_anchor(
     episode: &Episode,
     cloud: &PointCloud,
     phase_index: usize,
+    gripper_only: bool,
 ) -> Result<(PointCloud, PointCloud)> {
     let phase = episode.phases.get(phase_index).ok_or_else(|| {
         CoreError::InvalidEpisode(format!(
@@ -57,34 +122,22 @@ pub fn split_action_anchor(
             episode.phases.len()
         ))
     })?;
-    let gripper = episode.labels_of_kind(LabelKind::Gripper);
-    if gripper.is_empty() {
-        return Err(CoreError::InvalidEpisode(
-            "the label map has no gripper labels".into(),
-        ));
-    }
-    let mut action_labels = gripper.clone();
-    action_labels.extend(episode.label_ids(&phase.action_objects)?);
-    let mut removed = episode.labels_of_kind(LabelKind::Background);
-    removed.extend(episode.labels_of_kind(LabelKind::RobotArm));
-    if phase_index == 0 {
-        removed.extend(&gripper);
-    }
-    let action = cloud.select_labels(&action_labels);
-    let anchor = cloud.exclude_labels(&removed);
-    if action.is_empty() {
-        return Err(CoreError::InvalidEpisode(format!(
-            "phase {:?}: the action cloud is empty (gripper/objects not visible)",
-            phase.name
-        )));
-    }
-    if anchor.is_empty() {
-        return Err(CoreError::InvalidEpisode(format!(
-            "phase {:?}: the anchor cloud is empty",
-            phase.name
-        )));
-    }
-    Ok((action, anchor))
+    let split = SplitLabels::of_phase(
+        &episode.labels,
+        phase_index,
+        &phase.action_objects,
+        gripper_only,
+    )?;
+    let (action, anchor) = split.indices(&cloud.labels, &format!("{:?}", phase.name))?;
+    Ok((cloud.take(&action)?, cloud.take(&anchor)?))
+}
+
+/// How [`keyframe_samples_with`] cuts the samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SampleOptions {
+    pub placement: ActionPlacement,
+    /// The action cloud is the gripper alone (the paper's gripper-only ablation; `T*` unchanged).
+    pub gripper_only: bool,
 }
 
 /// One sample per phase. `keyframes` must hold at least one keyframe per phase; extra trailing
@@ -94,6 +147,19 @@ pub fn keyframe_samples(
     episode: &Episode,
     keyframes: &[usize],
     placement: ActionPlacement,
+) -> Result<Vec<PhaseSample>> {
+    let options = SampleOptions {
+        placement,
+        ..SampleOptions::default()
+    };
+    keyframe_samples_with(episode, keyframes, &options)
+}
+
+/// [`keyframe_samples`] with every option.
+pub fn keyframe_samples_with(
+    episode: &Episode,
+    keyframes: &[usize],
+    options: &SampleOptions,
 ) -> Result<Vec<PhaseSample>> {
     let n = episode.phases.len();
     if keyframes.len() < n {
@@ -119,11 +185,12 @@ pub fn keyframe_samples(
                     "frame {start} (start of phase {k}) has no observation"
                 ))
             })?;
-            let (action, anchor) = split_action_anchor(episode, &obs.cloud, k)?;
+            let (action, anchor) =
+                split_action_anchor(episode, &obs.cloud, k, options.gripper_only)?;
             let t_action = frame.gripper_pose;
             let t_next = episode.frames[key].gripper_pose;
             let t_star = cross_pose(&t_action, &t_next);
-            let action = match placement {
+            let action = match options.placement {
                 ActionPlacement::Observed => action,
                 ActionPlacement::Teleport => action.transformed(&t_star),
             };

@@ -210,34 +210,31 @@ pub struct Episode {
 impl Episode {
     /// Label ids of one kind.
     pub fn labels_of_kind(&self, kind: LabelKind) -> Vec<i32> {
-        self.labels
-            .iter()
-            .filter(|l| l.kind == kind)
-            .map(|l| l.id)
-            .collect()
+        labels_of_kind(&self.labels, kind)
     }
 
     /// Label ids of the named bodies; an unknown name is an error that lists the known ones.
     pub fn label_ids(&self, names: &[String]) -> Result<Vec<i32>> {
-        names
-            .iter()
-            .map(|n| {
-                self.labels
-                    .iter()
-                    .find(|l| &l.name == n)
-                    .map(|l| l.id)
-                    .ok_or_else(|| {
-                        let known: BTreeSet<&str> =
-                            self.labels.iter().map(|l| l.name.as_str()).collect();
-                        CoreError::InvalidEpisode(format!(
-                            "no label named {n:?}; labels are {known:?}"
-                        ))
-                    })
-            })
-            .collect()
+        label_ids(&self.labels, names)
     }
 
-    /// Keyframes of the recorded frames under `params`.
+    /// The keyframes the recorder chose (its keyframe events, in frame order, deduplicated), or
+    /// `None` when it recorded none.
+    pub fn recorded_keyframes(&self) -> Option<Vec<usize>> {
+        let mut kf: Vec<usize> = self
+            .events
+            .iter()
+            .filter_map(|e| match e {
+                Event::Keyframe { frame } => Some(*frame),
+                _ => None,
+            })
+            .collect();
+        kf.sort_unstable();
+        kf.dedup();
+        (!kf.is_empty()).then_some(kf)
+    }
+
+    /// Keyframes of the recorded frames under `params` (recomputed, whatever was recorded).
     pub fn keyframes(&self, params: &KeyframeParams) -> Result<Vec<usize>> {
         let vel: Vec<f64> = self
             .frames
@@ -247,4 +244,31 @@ impl Episode {
         let open: Vec<bool> = self.frames.iter().map(|f| f.gripper_open).collect();
         detect_keyframes(&vel, ARM_DOF, &open, params)
     }
+}
+
+/// Label ids of one kind in a label map.
+pub fn labels_of_kind(labels: &[LabelInfo], kind: LabelKind) -> Vec<i32> {
+    labels
+        .iter()
+        .filter(|l| l.kind == kind)
+        .map(|l| l.id)
+        .collect()
+}
+
+/// Label ids of the named bodies of a label map; an unknown name is an error that lists the
+/// known ones.
+pub fn label_ids(labels: &[LabelInfo], names: &[String]) -> Result<Vec<i32>> {
+    names
+        .iter()
+        .map(|n| {
+            labels
+                .iter()
+                .find(|l| &l.name == n)
+                .map(|l| l.id)
+                .ok_or_else(|| {
+                    let known: BTreeSet<&str> = labels.iter().map(|l| l.name.as_str()).collect();
+                    CoreError::InvalidEpisode(format!("no label named {n:?}; labels are {known:?}"))
+                })
+        })
+        .collect()
 }

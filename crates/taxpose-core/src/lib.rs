@@ -43,7 +43,10 @@ pub mod procrustes;
 pub mod sampling;
 pub mod se3;
 
-pub use dataset::{keyframe_samples, split_action_anchor, ActionPlacement, PhaseSample};
+pub use dataset::{
+    keyframe_samples, keyframe_samples_with, split_action_anchor, ActionPlacement, PhaseSample,
+    SampleOptions, SplitLabels,
+};
 pub use episode::{
     Action, BodyPose, CameraImage, Episode, Frame, LabelInfo, LabelKind, Observation,
 };
@@ -55,5 +58,5 @@ pub use neighbors::{knn, remove_outliers};
 pub use phase::{GoalSymmetry, PhaseSpec};
 pub use pointcloud::PointCloud;
 pub use procrustes::{procrustes, procrustes_batch, procrustes_batch_flat, two_way_procrustes};
-pub use sampling::{farthest_point_sample, voxel_downsample};
+pub use sampling::{downsample, farthest_point_sample, voxel_downsample, DownsampleParams};
 pub use se3::{cross_pose, Pose};

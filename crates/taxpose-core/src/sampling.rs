@@ -8,6 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::error::{ensure_finite3, CoreError, Result};
+use crate::neighbors::remove_outliers;
 
 /// Below this many points a single thread beats rayon's per-pick fork/join overhead (measured:
 /// 20k points x 1024 picks ran slower on 2 threads than numpy on one).
@@ -188,6 +189,82 @@ pub fn voxel_downsample(points: &[[f32; 3]], voxel_size: f32) -> Result<Vec<usiz
     Ok(best.into_iter().map(|(_, i)| i).collect())
 }
 
+/// Settings of [`downsample`]. A struct rather than arguments so that a per-label point budget
+/// can join it without changing the callers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DownsampleParams {
+    /// Points wanted.
+    pub n: usize,
+    /// Seeds both FPS stages and the padding.
+    pub seed: u64,
+    /// Radius outlier removal between the FPS stages (m; 0 skips it). The authors use 0.1.
+    pub radius: f32,
+    /// Neighbours a point needs within `radius` to stay (the authors: 1).
+    pub min_neighbors: usize,
+}
+
+impl DownsampleParams {
+    /// The authors' settings for `n` points: radius 0.1 m, one neighbour.
+    pub fn new(n: usize, seed: u64) -> Self {
+        Self {
+            n,
+            seed,
+            radius: 0.1,
+            min_neighbors: 1,
+        }
+    }
+}
+
+/// The authors' two-stage down-sampling to exactly `n` indices (reference/taxpose-facts.md 3.2):
+/// FPS to `2n` (only when the cloud has more), radius outlier removal (skipped when it would
+/// remove every point), FPS to `n`. A cloud with fewer than `n` points left is padded with
+/// indices drawn uniformly, with replacement, from the survivors (seeded by `seed`).
+///
+/// Errors on an empty cloud, a non-finite coordinate or a negative or non-finite radius.
+pub fn downsample(points: &[[f32; 3]], params: &DownsampleParams) -> Result<Vec<usize>> {
+    let &DownsampleParams {
+        n,
+        seed,
+        radius,
+        min_neighbors,
+    } = params;
+    if points.is_empty() {
+        return Err(CoreError::Empty("downsample points"));
+    }
+    if !(radius.is_finite() && radius >= 0.0) {
+        return Err(CoreError::InvalidParameter {
+            name: "radius",
+            reason: format!("must be a non-negative finite number, got {radius}"),
+        });
+    }
+    ensure_finite3(points, "downsample points")?;
+    let mut idx: Vec<usize> = if points.len() > 2 * n {
+        farthest_point_sample(points, 2 * n, seed)?
+    } else {
+        (0..points.len()).collect()
+    };
+    if radius > 0.0 && idx.len() > 1 {
+        let keep = remove_outliers(&gather(points, &idx), radius, min_neighbors)?;
+        if !keep.is_empty() {
+            idx = keep.into_iter().map(|k| idx[k]).collect();
+        }
+    }
+    if idx.len() > n {
+        let pick = farthest_point_sample(&gather(points, &idx), n, seed)?;
+        idx = pick.into_iter().map(|k| idx[k]).collect();
+    } else if idx.len() < n {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let kept = idx.len();
+        let extra: Vec<usize> = (kept..n).map(|_| idx[rng.random_range(0..kept)]).collect();
+        idx.extend(extra);
+    }
+    Ok(idx)
+}
+
+fn gather(points: &[[f32; 3]], idx: &[usize]) -> Vec<[f32; 3]> {
+    idx.iter().map(|&i| points[i]).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -276,5 +353,43 @@ mod tests {
         assert!(voxel_downsample(&pts, 0.0).is_err());
         assert!(voxel_downsample(&pts, f32::NAN).is_err());
         assert!(voxel_downsample(&[], 0.1).unwrap().is_empty());
+    }
+    #[test]
+    fn downsample_two_stages_drop_outliers_and_pad() {
+        let mut pts = grid(40);
+        pts.push([5.0, 5.0, 5.0]); // no neighbour within 0.1 m
+        let far = pts.len() - 1;
+        let p = DownsampleParams::new(64, 7);
+        let a = downsample(&pts, &p).unwrap();
+        assert_eq!(a, downsample(&pts, &p).unwrap());
+        assert_eq!(a.len(), 64);
+        assert!(!a.contains(&far));
+        let mut s = a.clone();
+        s.sort_unstable();
+        s.dedup();
+        assert_eq!(s.len(), 64);
+        // Without outlier removal FPS picks the far point (it is the farthest from any start).
+        let no_radius = DownsampleParams { radius: 0.0, ..p };
+        assert!(downsample(&pts, &no_radius).unwrap().contains(&far));
+
+        // 10 points, 3 of them isolated: 7 survive, padded to 16 with survivors only.
+        let mut small = grid(3)[..7].to_vec();
+        small.extend([[9.0, 0.0, 0.0], [0.0, 9.0, 0.0], [0.0, 0.0, 9.0]]);
+        let pad = downsample(&small, &DownsampleParams::new(16, 1)).unwrap();
+        assert_eq!(pad.len(), 16);
+        assert_eq!(&pad[..7], &[0, 1, 2, 3, 4, 5, 6]);
+        assert!(pad.iter().all(|&i| i < 7));
+        assert_ne!(
+            pad,
+            downsample(&small, &DownsampleParams::new(16, 2)).unwrap()
+        );
+
+        // Only isolated points: removal would leave nothing, so it is skipped.
+        let lone = vec![[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0]];
+        let got = downsample(&lone, &DownsampleParams::new(2, 0)).unwrap();
+        assert_eq!(got, vec![0, 1]);
+        assert!(downsample(&[], &p).is_err());
+        let bad = DownsampleParams { radius: -1.0, ..p };
+        assert!(downsample(&pts, &bad).is_err());
     }
 }

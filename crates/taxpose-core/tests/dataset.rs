@@ -3,8 +3,9 @@ use std::collections::BTreeSet;
 use nalgebra::{Isometry3, Vector3};
 use taxpose_core::se3::{rotation_error, translation_error};
 use taxpose_core::{
-    keyframe_samples, ActionPlacement, BodyPose, CoreError, Episode, Frame, KeyframeParams,
-    LabelInfo, LabelKind, Observation, PhaseSpec, PointCloud,
+    keyframe_samples, keyframe_samples_with, ActionPlacement, BodyPose, CoreError, Episode, Frame,
+    KeyframeParams, LabelInfo, LabelKind, Observation, PhaseSpec, PointCloud, SampleOptions,
+    SplitLabels,
 };
 
 const TABLE: i32 = 0;
@@ -180,4 +181,37 @@ fn extraction_errors_are_clear() {
     bad.phases[2].action_objects = vec!["mug".into()];
     let err = keyframe_samples(&bad, &[3, 6, 9], ActionPlacement::Observed).unwrap_err();
     assert!(err.to_string().contains("mug"), "{err}");
+}
+
+#[test]
+fn gripper_only_and_the_label_map_split() {
+    let ep = episode();
+    let options = SampleOptions {
+        gripper_only: true,
+        ..SampleOptions::default()
+    };
+    let s = keyframe_samples_with(&ep, &[3, 6, 9], &options).unwrap();
+    let full = keyframe_samples(&ep, &[3, 6, 9], ActionPlacement::Observed).unwrap();
+    // The lift phase loses its cube; anchors and targets are untouched.
+    assert_eq!(labels(&s[2].action), BTreeSet::from([FINGER]));
+    for (a, b) in s.iter().zip(&full) {
+        assert_eq!(a.anchor, b.anchor);
+        assert_eq!(a.t_star, b.t_star);
+    }
+
+    // The split from the label map alone gives the same rows as the episode's samples.
+    let split = SplitLabels::of_phase(&ep.labels, 2, &["cube".into()], false).unwrap();
+    let cloud = cloud_at(6);
+    let (action, anchor) = split.indices(&cloud.labels, "lift").unwrap();
+    assert_eq!(cloud.take(&action).unwrap(), full[2].action);
+    assert_eq!(cloud.take(&anchor).unwrap(), full[2].anchor);
+    let err = split.indices(&[TABLE, LINK3], "lift").unwrap_err();
+    assert!(err.to_string().contains("action cloud is empty"), "{err}");
+    let no_gripper: Vec<LabelInfo> = ep
+        .labels
+        .iter()
+        .filter(|l| l.kind != LabelKind::Gripper)
+        .cloned()
+        .collect();
+    assert!(SplitLabels::of_phase(&no_gripper, 0, &[], false).is_err());
 }
