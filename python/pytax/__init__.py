@@ -1,16 +1,16 @@
 """pytax: Python bindings of taxpolicy's Rust core.
 
 Geometry (taxpose-core): ``procrustes``, ``procrustes_batch``, ``two_way_procrustes``,
-``farthest_point_sample``, ``voxel_downsample``, ``remove_outliers``, ``knn``,
-``detect_keyframes``.
+``farthest_point_sample``, ``voxel_downsample``, ``remove_outliers``, ``downsample`` (the
+authors' two-stage sampling), ``knn``, ``detect_keyframes``.
 
 Robot (planner): ``Panda`` with ``fk``, ``fk_link``, ``ik`` and ``joint_limits``.
 
 Simulator (taxsim): ``tasks()``, ``Env`` (Gymnasium calling convention; ``pytax.gym.make``
-wraps it as a real ``gymnasium.Env``), ``run_expert``, ``generate_demos``.
+wraps it as a real ``gymnasium.Env``), ``run_expert``, ``generate_demos``, ``DEFAULT_CAMERAS``.
 
 Episodes (MCAP logs): ``read_episode``, ``Episode.write``, ``episode_summary``,
-``keyframe_samples``.
+``keyframe_samples``, ``split_action_anchor`` (its action/anchor rule on any labelled cloud).
 
 Every function takes numpy arrays (float32 or float64 where points are concerned), releases
 the GIL for heavy work and raises ``ValueError`` with the Rust message on bad input.
@@ -23,11 +23,13 @@ True
 """
 
 from pytax._native import (
+    DEFAULT_CAMERAS,
     Env,
     Episode,
     Panda,
     __version__,
     detect_keyframes,
+    downsample,
     episode_summary,
     farthest_point_sample,
     generate_demos,
@@ -38,17 +40,20 @@ from pytax._native import (
     read_episode,
     remove_outliers,
     run_expert,
+    split_action_anchor,
     tasks,
     two_way_procrustes,
     voxel_downsample,
 )
 
 __all__ = [
+    "DEFAULT_CAMERAS",
     "Env",
     "Episode",
     "Panda",
     "__version__",
     "detect_keyframes",
+    "downsample",
     "episode_summary",
     "farthest_point_sample",
     "generate_demos",
@@ -59,6 +64,7 @@ __all__ = [
     "read_episode",
     "remove_outliers",
     "run_expert",
+    "split_action_anchor",
     "tasks",
     "two_way_procrustes",
     "voxel_downsample",

@@ -38,6 +38,12 @@ def voxel_downsample(points: npt.ArrayLike, voxel_size: float) -> npt.NDArray[np
 def remove_outliers(points: npt.ArrayLike, radius: float, min_neighbors: int = 1) -> npt.NDArray[np.int64]:
     """Indices of points with at least min_neighbors others within radius."""
 
+def downsample(
+    points: npt.ArrayLike, n: int, seed: int = 0, radius: float = 0.1, min_neighbors: int = 1
+) -> npt.NDArray[np.int64]:
+    """Exactly n indices: FPS to 2n, radius outlier removal (radius 0 skips it), FPS to n; padded
+    with seeded repeats of the survivors when fewer than n are left. ValueError on an empty cloud."""
+
 def knn(points: npt.ArrayLike, k: int) -> npt.NDArray[np.int64]:
     """(N, k) nearest-neighbour indices, each row starting with the point itself."""
 
@@ -91,13 +97,14 @@ class Episode:
         """{kind: keyframe|grasp|release|success, frame[, object]} in recorded order."""
     @property
     def keyframes(self) -> list[int]:
-        """RLBench keyframes with default parameters."""
+        """The recorded keyframes (the frames the recorder rendered), else RLBench's default rule."""
     def keyframes_with(
         self,
         variant: Literal["rlbench", "pregrasp"] = "rlbench",
         velocity_threshold: float = 0.1,
         stopped_buffer: int = 4,
-    ) -> list[int]: ...
+    ) -> list[int]:
+        """Keyframes recomputed under a rule, whatever was recorded."""
     @property
     def observed_frames(self) -> list[int]: ...
     def observation(self, i: int) -> dict[str, Any]:
@@ -108,7 +115,11 @@ class Episode:
     @property
     def label_names(self) -> dict[int, str]: ...
     @property
-    def labels(self) -> list[dict[str, Any]]: ...
+    def labels(self) -> list[dict[str, Any]]:
+        """The label map: {id, name, kind, graspable} per label."""
+    @property
+    def label_kinds(self) -> dict[int, str]:
+        """{id: "background" | "robot_arm" | "gripper" | "object"}."""
     @property
     def phases(self) -> list[dict[str, Any]]:
         """{name, action_objects, gripper_open, ignore_collisions, symmetry} per phase.
@@ -135,11 +146,28 @@ def episode_summary(path: str | os.PathLike[str]) -> dict[str, Any]:
     """task, seed, variation, success, sim_version, frames, keyframes, channels, bytes, times."""
 
 def keyframe_samples(
-    episode: Episode, variant: Literal["rlbench", "pregrasp"] = "rlbench", teleport: bool = False
+    episode: Episode,
+    variant: Literal["rlbench", "pregrasp"] = "rlbench",
+    teleport: bool = False,
+    gripper_only: bool = False,
+    recompute: bool = False,
 ) -> list[dict[str, Any]]:
     """Per phase: phase, phase_index, start_frame, key_frame, action_/anchor_ points/rgb/labels,
     T_action, T_next, T_star (4, 4), and symmetry (int, the phase's goal symmetry as in
-    Episode.phases: 1 none, n >= 2 n-fold about the TCP z axis, -1 continuous)."""
+    Episode.phases: 1 none, n >= 2 n-fold about the TCP z axis, -1 continuous).
+
+    At the recorded keyframes; recompute=True (or a variant other than "rlbench") recomputes them.
+    gripper_only: the action cloud is the gripper alone."""
+
+def split_action_anchor(
+    labels: npt.ArrayLike,
+    label_map: list[dict[str, Any]],
+    phase_index: int,
+    action_objects: list[str],
+    gripper_only: bool = False,
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    """(action indices, anchor indices) of per-point labels under keyframe_samples' rule;
+    label_map is Episode.labels or Env.labels. ValueError when a side is empty."""
 
 def _synthetic_episode(seed: int = 0) -> Episode:
     """Test fixture: a small deterministic synthetic episode (not a simulation)."""
@@ -163,6 +191,9 @@ class Panda:
         self, target: npt.ArrayLike, q_seed: npt.ArrayLike | None = None, seed: int = 0
     ) -> npt.NDArray[np.float64] | None:
         """Joint values reaching the TCP target, or None when unreachable."""
+
+DEFAULT_CAMERAS: list[str]
+"""The cameras an Env renders when not told otherwise, in fusion order."""
 
 def tasks() -> list[str]:
     """Names of the simulator's tasks."""
@@ -195,6 +226,12 @@ class Env:
     @property
     def label_names(self) -> dict[int, str]: ...
     @property
+    def label_kinds(self) -> dict[int, str]:
+        """{id: "background" | "robot_arm" | "gripper" | "object"}."""
+    @property
+    def labels(self) -> list[dict[str, Any]]:
+        """The label map, as Episode.labels."""
+    @property
     def phases(self) -> list[dict]:
         """As Episode.phases, symmetry included."""
     @property
@@ -204,7 +241,7 @@ class Env:
     @property
     def image_size(self) -> int: ...
 
-def run_expert(task: str, seed: int, image_size: int = 128) -> Episode:
+def run_expert(task: str, seed: int, image_size: int = 128, cameras: list[str] | None = None) -> Episode:
     """One expert demonstration in memory (check `.success`)."""
 
 def generate_demos(
@@ -216,6 +253,7 @@ def generate_demos(
     jobs: int = 0,
     images: bool = True,
     progress: Callable[[int], object] | None = None,
+    cameras: list[str] | None = None,
 ) -> list[str]:
     """Paths of `episodes` successful expert demos written as MCAP files."""
 

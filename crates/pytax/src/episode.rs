@@ -2,18 +2,19 @@
 
 use std::path::PathBuf;
 
-use numpy::ndarray::{Array1, Array2, Array3};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
+use numpy::ndarray::{Array1, Array3};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayLike1};
 use pyo3::exceptions::{PyFileNotFoundError, PyIndexError, PyOSError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use taxpose_core::log::{self, ObservationFrames, WriteOptions};
 use taxpose_core::{
-    self as core, ActionPlacement, CameraImage, CoreError, Episode, Event, KeyframeParams,
-    KeyframeVariant, PointCloud,
+    self as core, ActionPlacement, CoreError, Episode, Event, KeyframeParams, KeyframeVariant,
+    SampleOptions,
 };
 
-use crate::arrays::pose_to_array;
+use crate::arrays::{indices, pose_to_array, vec1};
+use crate::dicts::{cloud_into, label_dicts, label_kinds, labels_from_dicts, obs_dict, rows};
 use crate::errors::{core_err, guard, value_err};
 use crate::phases::{phase_dicts, resolved_symmetries};
 
@@ -25,48 +26,6 @@ fn file_err(e: CoreError) -> PyErr {
         CoreError::Io(m) => PyOSError::new_err(m),
         other => core_err(other),
     }
-}
-
-fn rows<'py, T: numpy::Element + Copy, const N: usize>(
-    py: Python<'py>,
-    v: &[[T; N]],
-) -> PyResult<Bound<'py, PyArray2<T>>> {
-    Array2::from_shape_vec((v.len(), N), v.as_flattened().to_vec())
-        .map(|a| a.into_pyarray(py))
-        .map_err(|e| value_err(e.to_string()))
-}
-
-pub(crate) fn cloud_into<'py>(
-    d: &Bound<'py, PyDict>,
-    prefix: &str,
-    c: &PointCloud,
-) -> PyResult<()> {
-    let py = d.py();
-    d.set_item(format!("{prefix}points"), rows(py, &c.xyz)?)?;
-    d.set_item(format!("{prefix}rgb"), rows(py, &c.rgb)?)?;
-    d.set_item(format!("{prefix}labels"), c.labels.clone().into_pyarray(py))?;
-    Ok(())
-}
-
-pub(crate) fn image_dict<'py>(py: Python<'py>, img: &CameraImage) -> PyResult<Bound<'py, PyDict>> {
-    let (h, w) = (img.height as usize, img.width as usize);
-    let d = PyDict::new(py);
-    let shape_err = |e: numpy::ndarray::ShapeError| value_err(e.to_string());
-    if !img.rgb.is_empty() {
-        let a = Array3::from_shape_vec((h, w, 3), img.rgb.clone()).map_err(shape_err)?;
-        d.set_item("rgb", a.into_pyarray(py))?;
-    }
-    if !img.depth.is_empty() {
-        let a = Array2::from_shape_vec((h, w), img.depth.clone()).map_err(shape_err)?;
-        d.set_item("depth", a.into_pyarray(py))?;
-    }
-    if !img.labels.is_empty() {
-        let a = Array2::from_shape_vec((h, w), img.labels.clone()).map_err(shape_err)?;
-        d.set_item("labels", a.into_pyarray(py))?;
-    }
-    d.set_item("intrinsics", img.intrinsics.to_vec().into_pyarray(py))?;
-    d.set_item("extrinsics", pose_to_array(py, &img.extrinsics))?;
-    Ok(d)
 }
 
 fn params(variant: &str, velocity_threshold: f64, stopped_buffer: i64) -> PyResult<KeyframeParams> {
@@ -216,16 +175,13 @@ impl PyEpisode {
             })
             .collect()
     }
-    /// Keyframes under the RLBench rule with default parameters.
+    /// The keyframes the recorder chose (its keyframe events; the frames it rendered
+    /// observations at), else the RLBench rule with default parameters.
     #[getter]
     fn keyframes(&self) -> PyResult<Vec<usize>> {
-        guard(|| {
-            self.inner
-                .keyframes(&KeyframeParams::default())
-                .map_err(core_err)
-        })
+        guard(|| stored_or_default_keyframes(&self.inner).map_err(core_err))
     }
-    /// Keyframes under another rule or parameters.
+    /// Keyframes recomputed under a rule and parameters, whatever was recorded.
     #[pyo3(signature = (variant="rlbench", velocity_threshold=0.1, stopped_buffer=4))]
     fn keyframes_with(
         &self,
@@ -262,7 +218,7 @@ impl PyEpisode {
                     self.observed_frames()
                 ))
             })?;
-            crate::sim::obs_dict(py, f, obs)
+            obs_dict(py, f, obs)
         })
     }
     /// {label id: body name}.
@@ -277,24 +233,12 @@ impl PyEpisode {
     /// The label map: dicts {id, name, kind, graspable}.
     #[getter]
     fn labels<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-        self.inner
-            .labels
-            .iter()
-            .map(|l| {
-                let d = PyDict::new(py);
-                d.set_item("id", l.id)?;
-                d.set_item("name", &l.name)?;
-                let kind = match l.kind {
-                    core::LabelKind::Background => "background",
-                    core::LabelKind::RobotArm => "robot_arm",
-                    core::LabelKind::Gripper => "gripper",
-                    core::LabelKind::Object => "object",
-                };
-                d.set_item("kind", kind)?;
-                d.set_item("graspable", l.graspable)?;
-                Ok(d)
-            })
-            .collect()
+        label_dicts(py, &self.inner.labels)
+    }
+    /// {label id: kind} ("background", "robot_arm", "gripper" or "object").
+    #[getter]
+    fn label_kinds<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        label_kinds(py, &self.inner.labels)
     }
     /// Task phases: dicts {name, action_objects, gripper_open, ignore_collisions, symmetry}.
     #[getter]
@@ -356,6 +300,14 @@ impl PyEpisode {
     }
 }
 
+/// The recorded keyframes, else the default rule's.
+fn stored_or_default_keyframes(ep: &Episode) -> Result<Vec<usize>, CoreError> {
+    match ep.recorded_keyframes() {
+        Some(kf) => Ok(kf),
+        None => ep.keyframes(&KeyframeParams::default()),
+    }
+}
+
 impl PyEpisode {
     fn frame(&self, i: usize) -> PyResult<&core::Frame> {
         self.inner.frames.get(i).ok_or_else(|| {
@@ -400,29 +352,41 @@ pub fn episode_summary<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'p
     })
 }
 
-/// One training sample per phase (taxpose-core `dataset::keyframe_samples`), with the
-/// keyframes of `variant` ("rlbench" or "pregrasp", default parameters). teleport: move the
-/// action cloud by T* to the keyframe pose (the authors' `teleport_initial_to_final`).
+/// One training sample per phase (taxpose-core `dataset::keyframe_samples_with`) at the
+/// episode's recorded keyframes; `recompute=True` recomputes them under `variant` ("rlbench" or
+/// "pregrasp", default parameters), as does a variant other than "rlbench". teleport: move the
+/// action cloud by T* to the keyframe pose (the authors' `teleport_initial_to_final`);
+/// gripper_only: the action cloud is the gripper alone.
 #[pyfunction]
-#[pyo3(signature = (episode, variant="rlbench", teleport=false))]
+#[pyo3(signature = (episode, variant="rlbench", teleport=false, gripper_only=false, recompute=false))]
 pub fn keyframe_samples<'py>(
     py: Python<'py>,
     episode: PyRef<'py, PyEpisode>,
     variant: &str,
     teleport: bool,
+    gripper_only: bool,
+    recompute: bool,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     guard(|| {
         let ep = &episode.inner;
         let p = params(variant, 0.1, 4)?;
-        let placement = if teleport {
-            ActionPlacement::Teleport
-        } else {
-            ActionPlacement::Observed
+        let recompute = recompute || p.variant != KeyframeVariant::Rlbench;
+        let options = SampleOptions {
+            placement: if teleport {
+                ActionPlacement::Teleport
+            } else {
+                ActionPlacement::Observed
+            },
+            gripper_only,
         };
         let samples = py
             .detach(|| {
-                let kf = ep.keyframes(&p)?;
-                core::keyframe_samples(ep, &kf, placement)
+                let kf = if recompute {
+                    ep.keyframes(&p)?
+                } else {
+                    stored_or_default_keyframes(ep)?
+                };
+                core::keyframe_samples_with(ep, &kf, &options)
             })
             .map_err(core_err)?;
         let symmetries = resolved_symmetries(&ep.task, &ep.phases);
@@ -444,6 +408,32 @@ pub fn keyframe_samples<'py>(
                 Ok(d)
             })
             .collect()
+    })
+}
+
+/// Indices of the action and the anchor points of phase `phase_index` among the per-point
+/// `labels` (taxpose-core `SplitLabels`, the rule `keyframe_samples` cuts with). `label_map` is
+/// `Episode.labels` or `Env.labels`; `action_objects` the phase's (`phases[k]["action_objects"]`).
+/// ValueError when a side is empty or an action object is not in the label map.
+#[pyfunction]
+#[pyo3(signature = (labels, label_map, phase_index, action_objects, gripper_only=false))]
+pub fn split_action_anchor<'py>(
+    py: Python<'py>,
+    labels: PyArrayLike1<'py, i32, AllowTypeChange>,
+    label_map: Vec<Bound<'py, PyDict>>,
+    phase_index: usize,
+    action_objects: Vec<String>,
+    gripper_only: bool,
+) -> PyResult<(Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>)> {
+    guard(|| {
+        let map = labels_from_dicts(&label_map)?;
+        let split = core::SplitLabels::of_phase(&map, phase_index, &action_objects, gripper_only)
+            .map_err(core_err)?;
+        let l = labels.as_array();
+        let (action, anchor) = split
+            .indices(&vec1(&l), &phase_index.to_string())
+            .map_err(core_err)?;
+        Ok((indices(py, action), indices(py, anchor)))
     })
 }
 

@@ -190,6 +190,35 @@ pub fn remove_outliers<'py>(
     })
 }
 
+/// The authors' two-stage down-sampling to exactly `n` int64 indices: FPS to 2n, radius outlier
+/// removal (`radius` 0 skips it), FPS to n, and seeded padding (indices of the survivors drawn
+/// with replacement) when fewer than n points are left. ValueError on an empty cloud or NaN.
+#[pyfunction]
+#[pyo3(signature = (points, n, seed=0, radius=0.1, min_neighbors=1))]
+pub fn downsample<'py>(
+    py: Python<'py>,
+    points: PyArrayLike2<'py, f32, AllowTypeChange>,
+    n: usize,
+    seed: u64,
+    radius: f32,
+    min_neighbors: usize,
+) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    guard(|| {
+        let v = points.as_array();
+        let p = rows3(&v, "points")?;
+        let params = core::DownsampleParams {
+            n,
+            seed,
+            radius,
+            min_neighbors,
+        };
+        let idx = py
+            .detach(|| core::downsample(&p, &params))
+            .map_err(core_err)?;
+        Ok(indices(py, idx))
+    })
+}
+
 /// k nearest neighbours of every point (itself first): (N, k) int64.
 #[pyfunction]
 pub fn knn<'py>(

@@ -5,6 +5,7 @@ use pyo3::prelude::*;
 
 mod arrays;
 mod cli;
+mod dicts;
 mod episode;
 mod errors;
 mod geometry;
@@ -21,16 +22,19 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(geometry::farthest_point_sample, m)?)?;
     m.add_function(wrap_pyfunction!(geometry::voxel_downsample, m)?)?;
     m.add_function(wrap_pyfunction!(geometry::remove_outliers, m)?)?;
+    m.add_function(wrap_pyfunction!(geometry::downsample, m)?)?;
     m.add_function(wrap_pyfunction!(geometry::knn, m)?)?;
     m.add_function(wrap_pyfunction!(geometry::detect_keyframes, m)?)?;
     m.add_class::<episode::PyEpisode>()?;
     m.add_function(wrap_pyfunction!(episode::read_episode, m)?)?;
     m.add_function(wrap_pyfunction!(episode::episode_summary, m)?)?;
     m.add_function(wrap_pyfunction!(episode::keyframe_samples, m)?)?;
+    m.add_function(wrap_pyfunction!(episode::split_action_anchor, m)?)?;
     m.add_function(wrap_pyfunction!(episode::synthetic_episode, m)?)?;
     m.add_class::<robot::PyPanda>()?;
     m.add_class::<sim::PyEnv>()?;
     m.add_function(wrap_pyfunction!(sim::tasks, m)?)?;
+    m.add("DEFAULT_CAMERAS", sim::default_cameras())?;
     m.add_function(wrap_pyfunction!(sim::run_expert, m)?)?;
     m.add_function(wrap_pyfunction!(sim::generate_demos, m)?)?;
     m.add_function(wrap_pyfunction!(cli::taxsim_main, m)?)?;

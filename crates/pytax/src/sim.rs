@@ -2,18 +2,18 @@
 
 use std::path::PathBuf;
 
-use numpy::{AllowTypeChange, IntoPyArray, PyArrayLike2};
+use numpy::{AllowTypeChange, PyArrayLike2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use taxpose_core::log::WriteOptions;
-use taxpose_core::{Frame, Observation};
 use taxsim::demos::{generate_demos as gen_demos, DemoRequest};
 use taxsim::task::Waypoint;
 use taxsim::{SimError, StepInfo};
 
 use crate::arrays::{pose_from_array, pose_to_array};
-use crate::episode::{cloud_into, image_dict, PyEpisode};
+use crate::dicts::{label_dicts, label_kinds, obs_dict};
+use crate::episode::PyEpisode;
 use crate::errors::guard;
 use crate::phases::phase_dicts;
 
@@ -73,33 +73,6 @@ fn planner_config(
     Ok(c)
 }
 
-/// The observation dict of API.md from a frame and its rendering (`images` is empty when the
-/// images were not rendered or recorded).
-pub fn obs_dict<'py>(
-    py: Python<'py>,
-    f: &Frame,
-    obs: &Observation,
-) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    cloud_into(&d, "", &obs.cloud)?;
-    d.set_item("gripper_pose", pose_to_array(py, &f.gripper_pose))?;
-    d.set_item(
-        "joint_positions",
-        f.joint_positions.to_vec().into_pyarray(py),
-    )?;
-    d.set_item(
-        "joint_velocities",
-        f.joint_velocities.to_vec().into_pyarray(py),
-    )?;
-    d.set_item("gripper_open", f.gripper_open)?;
-    let images = PyDict::new(py);
-    for img in &obs.images {
-        images.set_item(&img.camera, image_dict(py, img)?)?;
-    }
-    d.set_item("images", images)?;
-    Ok(d)
-}
-
 fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("success", i.success)?;
@@ -114,6 +87,11 @@ fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>>
     d.set_item("released", i.released.clone())?;
     d.set_item("frames", (i.frames.start, i.frames.end))?;
     Ok(d)
+}
+
+/// The cameras an `Env` renders when not told otherwise, in fusion order.
+pub fn default_cameras() -> Vec<String> {
+    taxsim::EnvConfig::default().cameras
 }
 
 /// Names of the tasks.
@@ -260,6 +238,19 @@ impl PyEnv {
         Ok(d)
     }
 
+    /// {label: kind} of the current scene ("background", "robot_arm", "gripper", "object").
+    #[getter]
+    fn label_kinds<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        label_kinds(py, &self.env.sim().map_err(sim_err)?.labels.infos)
+    }
+
+    /// The label map of the current scene: dicts {id, name, kind, graspable}, as
+    /// `Episode.labels` (what `split_action_anchor` takes).
+    #[getter]
+    fn labels<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        label_dicts(py, &self.env.sim().map_err(sim_err)?.labels.infos)
+    }
+
     /// The task's phases: name, action_objects, gripper_open (after), ignore_collisions,
     /// symmetry (the goal's about the TCP z axis: 1 none, n >= 2 n-fold, -1 continuous).
     #[getter]
@@ -306,11 +297,17 @@ impl PyEnv {
     }
 }
 
-/// One expert demonstration in memory (check `.success`).
+/// One expert demonstration in memory (check `.success`); `cameras` as in `Env`.
 #[pyfunction]
-#[pyo3(signature = (task, seed, image_size=128))]
-pub fn run_expert(py: Python<'_>, task: &str, seed: u64, image_size: u32) -> PyResult<PyEpisode> {
-    let cfg = config(image_size, None, None)?;
+#[pyo3(signature = (task, seed, image_size=128, cameras=None))]
+pub fn run_expert(
+    py: Python<'_>,
+    task: &str,
+    seed: u64,
+    image_size: u32,
+    cameras: Option<Vec<String>>,
+) -> PyResult<PyEpisode> {
+    let cfg = config(image_size, cameras, None)?;
     let inner = py
         .detach(|| {
             let mut env = taxsim::Env::new(task, cfg)?;
@@ -323,8 +320,9 @@ pub fn run_expert(py: Python<'_>, task: &str, seed: u64, image_size: u32) -> PyR
 /// Writes `episodes` successful expert demos of `task` to `out_dir` (seeds from `seed` on; a
 /// failed seed is skipped and the next one used) and returns their paths. `progress`, when given,
 /// is called with the number of demos written so far after each one (from a worker thread).
+/// `cameras` as in `Env`.
 #[pyfunction]
-#[pyo3(signature = (task, episodes, seed, out_dir, image_size=128, jobs=0, images=true, progress=None))]
+#[pyo3(signature = (task, episodes, seed, out_dir, image_size=128, jobs=0, images=true, progress=None, cameras=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn generate_demos(
     py: Python<'_>,
@@ -336,13 +334,14 @@ pub fn generate_demos(
     jobs: usize,
     images: bool,
     progress: Option<Py<PyAny>>,
+    cameras: Option<Vec<String>>,
 ) -> PyResult<Vec<String>> {
     let req = DemoRequest {
         task: task.to_owned(),
         episodes,
         seed,
         out_dir,
-        config: config(image_size, None, None)?,
+        config: config(image_size, cameras, None)?,
         write: WriteOptions {
             images,
             ..WriteOptions::default()
