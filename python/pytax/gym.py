@@ -6,8 +6,9 @@
 
 Observations are a ``Dict`` space: proprioception (``gripper_pose`` as a flattened 4x4,
 ``joint_positions``, ``joint_velocities``, ``gripper_open``) plus a fixed-size point cloud
-(``points``, ``rgb``, ``labels``: ``n_points`` points drawn by farthest point sampling, padded by
-repetition when the scene shows fewer). Actions are a ``Dict`` of the TCP ``position`` (world,
+(``points``, ``rgb``, ``labels``: ``n_points`` points from ``pytax.downsample``, the training
+pipeline's two-stage sampling with outlier removal, padded by seeded repeats when the scene shows
+fewer). Actions are a ``Dict`` of the TCP ``position`` (world,
 bounded to the reachable workspace), ``quaternion`` (x, y, z, w; normalized here, so any sample
 is valid), ``gripper_open`` and ``ignore_collisions``. A 4x4 ``pose`` may be passed instead of
 position and quaternion.
@@ -36,9 +37,7 @@ def _fixed_cloud(obs: dict, n: int, seed: int) -> dict[str, np.ndarray]:
             "rgb": np.zeros((n, 3), np.uint8),
             "labels": np.full(n, -1, np.int32),
         }
-    idx = pytax.farthest_point_sample(pts, min(n, len(pts)), seed=seed)
-    if len(idx) < n:
-        idx = np.resize(idx, n)
+    idx = pytax.downsample(pts, n, seed=seed)
     return {"points": pts[idx], "rgb": obs["rgb"][idx], "labels": obs["labels"][idx]}
 
 

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import json
 import time
 from collections.abc import Callable, Sequence
@@ -39,7 +40,7 @@ from typing import Any
 
 from taxpolicy.config import Config, get_config
 from taxpolicy.evaluate import DEMO_SEED_END, evaluate_checkpoint, format_summary, write_json
-from taxpolicy.policy import CAMERAS, PolicyConfig
+from taxpolicy.policy import PolicyConfig
 from taxpolicy.progress import Progress
 
 TASK_ORDER = [
@@ -119,39 +120,21 @@ TABLE2 = ["basic", "rgb", "repeat", "wrist", "gripper_only"]
 def generate_demo_set(
     task: str, n: int, seed: int, out_dir: Path, image_size: int, wrist: bool, jobs: int = 0
 ) -> list[str]:
-    """``n`` successful expert demos from scene seeds seed, seed+1, ... (all below 1_000_000).
-    Without the wrist camera the expert is replayed in a ``pytax.Env`` with four cameras."""
+    """``n`` successful expert demos from scene seeds seed, seed+1, ... (all below 1_000_000), with
+    or without the wrist camera (the policy's camera set)."""
     import pytax
 
     out_dir.mkdir(parents=True, exist_ok=True)
     bar = Progress(n, f"demos {task}", "demos")
-    if wrist:
 
-        def written(k: int) -> None:
-            # Worker threads report their counts in any order.
-            if k > bar.n:
-                bar.update(k - bar.n)
+    def written(k: int) -> None:
+        # Worker threads report their counts in any order.
+        if k > bar.n:
+            bar.update(k - bar.n)
 
-        kwargs = {"image_size": image_size, "jobs": jobs, "progress": written}
-        paths = list(pytax.generate_demos(task, n, seed, str(out_dir), **kwargs))
-    else:
-        env = pytax.Env(task, image_size=image_size, cameras=[c for c in CAMERAS if c != "wrist"])
-        paths, s = [], seed
-        while len(paths) < n:
-            if s >= DEMO_SEED_END or s - seed > 10 * n + 100:
-                raise RuntimeError(f"{task}: could not record {n} successful demos from seed {seed}")
-            env.reset(seed=s)
-            info: dict = {}
-            for action in env.expert_actions():
-                _, _, terminated, _, info = env.step(action)
-                if terminated or info.get("failure"):
-                    break
-            if info.get("success"):
-                path = out_dir / f"{task}_seed{s:06d}.mcap"
-                env.episode(images=True).write(str(path))
-                paths.append(str(path))
-                bar.update(1)
-            s += 1
+    cameras = None if wrist else PolicyConfig(wrist_camera=False).cameras
+    kwargs = {"image_size": image_size, "jobs": jobs, "progress": written, "cameras": cameras}
+    paths = list(pytax.generate_demos(task, n, seed, str(out_dir), **kwargs))
     bar.close()
     if any(int(Path(p).stem.rsplit("seed", 1)[-1]) >= DEMO_SEED_END for p in paths):
         raise RuntimeError("demo seeds must stay below 1_000_000 (the evaluation seeds)")
@@ -162,9 +145,7 @@ def train_run(
     task: str, demo_dir: Path, run_dir: Path, config: Config, variant: Variant, steps: int | None, seed: int
 ) -> dict[str, Any]:
     """Train one model of ``variant`` on ``demo_dir`` into ``run_dir``; returns validation metrics."""
-    import pytax
-    from taxpolicy.data import episode_samples, load_demos, read_demo_samples, split_by_demo
-    from taxpolicy.extract import episode_label_kinds, gripper_only_sample
+    from taxpolicy.data import load_demos, read_demo_samples, split_by_demo
     from taxpolicy.train import train
 
     cfg = Config.from_dict(config.to_dict())
@@ -174,12 +155,7 @@ def train_run(
     cfg.train.seed = seed
     reader, cache_dir = read_demo_samples, demo_dir / ".cache"
     if variant.gripper_only:
-
-        def reader(path: Path) -> list[dict[str, Any]]:
-            ep = pytax.read_episode(str(path))
-            kinds = episode_label_kinds(ep.labels)
-            return [gripper_only_sample(s, kinds) for s in episode_samples(ep)]
-
+        reader = functools.partial(read_demo_samples, gripper_only=True)
         cache_dir = demo_dir / ".cache_gripper_only"
     arrays, _ = load_demos(demo_dir, cfg.data, cache_dir, reader)
     tr, va = split_by_demo(arrays, cfg.data.val_fraction)

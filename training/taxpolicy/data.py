@@ -8,7 +8,8 @@ A *sample dict* is what ``pytax.keyframe_samples(episode)`` returns per phase: `
 
 Down-sampling follows the authors (taxpose-facts.md 3.2): FPS to 2N, radius outlier removal (radius
 0.1 m, at least one neighbour), FPS to N; a cloud with fewer than N points left is padded by random
-resampling with replacement. Every step is seeded per sample.
+resampling with replacement. Every step is seeded per sample (``pytax.downsample``). The points'
+segmentation labels stay with them, for a per-label point budget.
 
 Augmentation (taxpose-facts.md 1.11) draws an independent rigid T0 for the action cloud and T1 for the
 anchor cloud (rotations are about each cloud's centroid so it stays in the workspace). The target then
@@ -37,8 +38,19 @@ import torch
 
 from taxpolicy.config import AUGMENTATIONS, DataConfig
 
-ARRAY_KEYS = ("action_points", "action_rgb", "anchor_points", "anchor_rgb", "T_action", "T_next", "T_star")
-CACHE_VERSION = 2
+ARRAY_KEYS = (
+    "action_points",
+    "action_rgb",
+    "action_labels",
+    "anchor_points",
+    "anchor_rgb",
+    "anchor_labels",
+    "T_action",
+    "T_next",
+    "T_star",
+)
+# 3: the points' labels are kept (action_labels, anchor_labels) and padding is pytax.downsample's.
+CACHE_VERSION = 3
 SYMMETRY_CONTINUOUS = -1
 
 
@@ -48,25 +60,11 @@ SYMMETRY_CONTINUOUS = -1
 def downsample_indices(
     points: np.ndarray, n: int, seed: int = 0, radius: float = 0.1, min_neighbors: int = 1
 ) -> np.ndarray:
-    """Indices (n,) of the two-stage FPS with outlier removal, padded with random repeats."""
+    """Indices (n,) of the two-stage FPS with outlier removal, padded with seeded repeats
+    (``pytax.downsample``)."""
     import pytax
 
-    points = np.ascontiguousarray(points, dtype=np.float64)
-    if len(points) == 0:
-        raise ValueError("cannot down-sample an empty cloud")
-    idx = np.arange(len(points))
-    if len(idx) > 2 * n:
-        idx = np.asarray(pytax.farthest_point_sample(points, 2 * n, seed=seed), dtype=np.int64)
-    if radius > 0 and len(idx) > 1:
-        keep = np.asarray(pytax.remove_outliers(points[idx], radius, min_neighbors), dtype=np.int64)
-        if len(keep) > 0:
-            idx = idx[keep]
-    if len(idx) > n:
-        idx = idx[np.asarray(pytax.farthest_point_sample(points[idx], n, seed=seed), dtype=np.int64)]
-    elif len(idx) < n:
-        rng = np.random.default_rng(seed)
-        idx = np.concatenate([idx, rng.choice(idx, n - len(idx), replace=True)])
-    return idx
+    return np.asarray(pytax.downsample(points, n, seed, radius, min_neighbors), dtype=np.int64)
 
 
 def _rgb01(rgb: Any, n: int) -> np.ndarray:
@@ -78,23 +76,30 @@ def _rgb01(rgb: Any, n: int) -> np.ndarray:
     return rgb.astype(np.float32)
 
 
+def _cloud_indices(
+    points: np.ndarray, n: int, seed: int, radius: float, min_neighbors: int
+) -> np.ndarray | slice:
+    """``downsample_indices``, except that a cloud of exactly n points is used as is."""
+    if len(points) == n:
+        return slice(None)
+    return downsample_indices(points, n, seed, radius, min_neighbors)
+
+
 def prepare_cloud(
     points: Any, rgb: Any, n: int, seed: int = 0, radius: float = 0.1, min_neighbors: int = 1
 ) -> tuple[np.ndarray, np.ndarray]:
     """A raw (M, 3) cloud (+ optional RGB) -> (n, 3) float32 points and (n, 3) float32 RGB in [0, 1].
     A cloud that already has exactly n points is used as is."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    colors = _rgb01(rgb, len(pts))
-    if len(pts) != n:
-        idx = downsample_indices(pts, n, seed, radius, min_neighbors)
-        pts, colors = pts[idx], colors[idx]
-    return pts.astype(np.float32), colors.astype(np.float32)
+    idx = _cloud_indices(pts, n, seed, radius, min_neighbors)
+    return pts[idx].astype(np.float32), _rgb01(rgb, len(pts))[idx].astype(np.float32)
 
 
 def preprocess_samples(samples: Sequence[dict[str, Any]], cfg: DataConfig) -> dict[str, np.ndarray]:
-    """Sample dicts -> stacked arrays: points/rgb (S, N, 3) float32, poses (S, 4, 4) float64,
-    ``phase_index`` (S,) int64, ``symmetry`` (S,) int64 (the sample's key, else 1) and ``demo`` (S,)
-    int64 (the sample's ``demo`` key, else its position)."""
+    """Sample dicts -> stacked arrays: points/rgb (S, N, 3) float32, ``action_labels`` and
+    ``anchor_labels`` (S, N) int32 (the points' segmentation labels, -1 where a sample has none),
+    poses (S, 4, 4) float64, ``phase_index`` (S,) int64, ``symmetry`` (S,) int64 (the sample's key,
+    else 1) and ``demo`` (S,) int64 (the sample's ``demo`` key, else its position)."""
     if not samples:
         raise ValueError("no samples to preprocess")
     out: dict[str, list[np.ndarray]] = {k: [] for k in ARRAY_KEYS}
@@ -102,16 +107,13 @@ def preprocess_samples(samples: Sequence[dict[str, Any]], cfg: DataConfig) -> di
     for i, s in enumerate(samples):
         seed = cfg.seed + i
         for side in ("action", "anchor"):
-            pts, rgb = prepare_cloud(
-                s[f"{side}_points"],
-                s.get(f"{side}_rgb"),
-                cfg.n_points,
-                seed,
-                cfg.outlier_radius,
-                cfg.outlier_min_neighbors,
-            )
-            out[f"{side}_points"].append(pts)
-            out[f"{side}_rgb"].append(rgb)
+            pts = np.asarray(s[f"{side}_points"], dtype=np.float64).reshape(-1, 3)
+            idx = _cloud_indices(pts, cfg.n_points, seed, cfg.outlier_radius, cfg.outlier_min_neighbors)
+            labels = s.get(f"{side}_labels")
+            labels = np.full(len(pts), -1, np.int32) if labels is None else np.asarray(labels, np.int32)
+            out[f"{side}_points"].append(pts[idx].astype(np.float32))
+            out[f"{side}_rgb"].append(_rgb01(s.get(f"{side}_rgb"), len(pts))[idx].astype(np.float32))
+            out[f"{side}_labels"].append(labels[idx])
         t_action = np.asarray(s["T_action"], np.float64)
         t_next = np.asarray(s["T_next"], np.float64)
         t_star = np.asarray(s["T_star"], np.float64) if "T_star" in s else t_next @ np.linalg.inv(t_action)
@@ -143,23 +145,24 @@ class UnusableDemo(ValueError):
     """A demo that cannot be split into the task's phases."""
 
 
-def episode_samples(episode: Any) -> list[dict[str, Any]]:
+def episode_samples(episode: Any, gripper_only: bool = False) -> list[dict[str, Any]]:
     """``pytax.keyframe_samples(episode)``, raising :class:`UnusableDemo` when the episode's
     keyframes do not match the task's phases (a successful demo in which the keyframe rule saw
-    one stop too few or too many: it has no phase labels)."""
+    one stop too few or too many: it has no phase labels). ``gripper_only``: the action clouds are
+    the gripper alone (the gripper-only ablation; T* unchanged)."""
     import pytax
 
     try:
-        return list(pytax.keyframe_samples(episode))
+        return list(pytax.keyframe_samples(episode, gripper_only=gripper_only))
     except ValueError as exc:
         raise UnusableDemo(str(exc)) from exc
 
 
-def read_demo_samples(path: str | Path) -> list[dict[str, Any]]:
+def read_demo_samples(path: str | Path, gripper_only: bool = False) -> list[dict[str, Any]]:
     """The keyframe sample dicts of one demo file (``pytax.read_episode`` + ``pytax.keyframe_samples``)."""
     import pytax
 
-    return episode_samples(pytax.read_episode(str(path)))
+    return episode_samples(pytax.read_episode(str(path)), gripper_only)
 
 
 def cache_key(files: Sequence[Path], cfg: DataConfig) -> str:

@@ -1,10 +1,10 @@
 """``taxpolicy geometry-demo``: exercises the Rust geometry core end to end on a synthetic
 tabletop scene and prints what each step did and how long it took.
 
-It builds a noisy table-plus-cube cloud, runs the authors' two-stage down-sampling (FPS to 2N,
-radius outlier removal, FPS to N), recovers a random rigid motion of the cube with weighted
-Procrustes despite down-weighted outliers, and finds the keyframes of a synthetic
-reach-grasp-lift joint-velocity profile.
+It builds a noisy table-plus-cube cloud, runs the authors' two-stage down-sampling
+(``pytax.downsample``: FPS to 2N, radius outlier removal, FPS to N), recovers a random rigid
+motion of the cube with weighted Procrustes despite down-weighted outliers, and finds the
+keyframes of a synthetic reach-grasp-lift joint-velocity profile.
 """
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ import pytax
 @dataclass(frozen=True)
 class DemoReport:
     points: int
-    kept_after_outliers: int
+    outliers: int
+    outliers_sampled: int
     sampled: int
     rotation_error_deg: float
     translation_error_mm: float
@@ -64,10 +65,8 @@ def random_pose(rng: np.random.Generator) -> np.ndarray:
 
 def run(seed: int, n_points: int = 512) -> DemoReport:
     rng = np.random.default_rng(seed)
-    pts, _ = synthetic_scene(rng)
-    first = pytax.farthest_point_sample(pts, 2 * n_points, seed=seed)
-    kept = first[pytax.remove_outliers(pts[first], radius=0.1, min_neighbors=1)]
-    final = kept[pytax.farthest_point_sample(pts[kept], min(n_points, len(kept)), seed=seed)]
+    pts, labels = synthetic_scene(rng)
+    final = pytax.downsample(pts, n_points, seed=seed, radius=0.1, min_neighbors=1)
 
     cube = pts[final][pts[final][:, 2] > 0.76].astype(np.float64)
     truth = random_pose(rng)
@@ -86,7 +85,8 @@ def run(seed: int, n_points: int = 512) -> DemoReport:
     keyframes = pytax.detect_keyframes(vel, gripper)
     return DemoReport(
         points=len(pts),
-        kept_after_outliers=len(kept),
+        outliers=int(np.sum(labels == 2)),
+        outliers_sampled=int(np.sum(labels[final] == 2)),
         sampled=len(final),
         rotation_error_deg=float(np.degrees(np.arccos(cos))),
         translation_error_mm=float(np.linalg.norm(est[:3, 3] - truth[:3, 3]) * 1000),
@@ -100,8 +100,8 @@ def _cmd(args: argparse.Namespace) -> int:
     dt = time.perf_counter() - t0
     print(f"pytax {pytax.__version__} geometry demo (seed {args.seed})")
     print(
-        f"  scene: {r.points} points -> FPS {2 * args.points} -> outlier removal kept {r.kept_after_outliers}"
-        f" -> FPS {r.sampled}"
+        f"  scene: {r.points} points -> FPS {2 * args.points} -> outlier removal -> FPS {r.sampled}:"
+        f" {r.outliers_sampled} of the {r.outliers} floating outliers left"
     )
     print(
         f"  weighted Procrustes with 10% corrupted, zero-weight correspondences: "

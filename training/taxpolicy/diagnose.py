@@ -24,7 +24,6 @@ import numpy as np
 
 from taxpolicy.data import UnusableDemo, episode_samples
 from taxpolicy.evaluate import eval_seeds, write_json
-from taxpolicy.extract import episode_label_kinds
 from taxpolicy.progress import Progress
 
 
@@ -81,7 +80,7 @@ def diagnose(
         except UnusableDemo:
             skipped.append(int(seed))
             continue
-        kinds = episode_label_kinds(ep.labels)
+        kinds = ep.label_kinds
         objects = {i for i, k in kinds.items() if k == "object"}
         names = [s["phase"] for s in samples]
         for s in samples:

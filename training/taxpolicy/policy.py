@@ -2,7 +2,7 @@
 
 Per phase k of the task::
 
-    P_A, P_B, T_grip <- extract(o_t)             # taxpolicy.extract, the training split rule
+    P_A, P_B, T_grip <- split(o_t)               # pytax.split_action_anchor, the training split rule
     T_hat            <- f_theta(P_A, P_B, k)      # a Predictor
     T'               <- T_hat @ T_grip            # world-frame cross-pose applied to the TCP pose
     a_grip, gamma    <- auxiliary[k]              # gripper open/close and ignore-collisions flags,
@@ -35,9 +35,6 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from taxpolicy.extract import label_kinds, split_observation
-
-CAMERAS = ("front", "left_shoulder", "right_shoulder", "overhead", "wrist")
 REASONS = (
     "prediction_outside_workspace",
     "motion_planning_failure",
@@ -64,7 +61,10 @@ class PolicyConfig:
 
     @property
     def cameras(self) -> list[str]:
-        return [c for c in CAMERAS if self.wrist_camera or c != "wrist"]
+        """The Env's default cameras (``pytax.DEFAULT_CAMERAS``), less the wrist camera when off."""
+        import pytax
+
+        return [c for c in pytax.DEFAULT_CAMERAS if self.wrist_camera or c != "wrist"]
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -92,6 +92,27 @@ def make_env(
         planner_perturbation_tries=None if config.jitter else 0,
         planner_z_offset=config.planner_z_offset,
     )
+
+
+def split_observation(
+    obs: Mapping[str, Any],
+    label_map: Sequence[Mapping[str, Any]],
+    phase_index: int,
+    action_objects: Sequence[str],
+    gripper_only: bool = False,
+) -> dict[str, np.ndarray]:
+    """``action_points/rgb/labels`` and ``anchor_points/rgb/labels`` of a live observation, cut by
+    ``pytax.split_action_anchor`` (the rule the training samples were cut with). ``label_map`` is
+    ``env.labels``. ValueError when either cloud is empty."""
+    import pytax
+
+    objects = list(action_objects)
+    sides = pytax.split_action_anchor(obs["labels"], label_map, phase_index, objects, gripper_only)
+    return {
+        f"{side}_{key}": np.asarray(obs[key])[idx]
+        for side, idx in zip(("action", "anchor"), sides, strict=True)
+        for key in ("points", "rgb", "labels")
+    }
 
 
 # ----------------------------------------------------------------------------- predictors
@@ -217,8 +238,7 @@ class TaxPolicy:
         obs, _ = env.reset(seed=int(seed))
         if hasattr(self.predictor, "on_reset"):
             self.predictor.on_reset(env, obs)
-        phases, names = env.phases, env.label_names
-        kinds = label_kinds(names)
+        phases, label_map = env.phases, env.labels
         aux = self.auxiliary or auxiliary_from_phases(phases)
         if len(aux) != len(phases) or self.predictor.n_phases < len(phases):
             raise ValueError(
@@ -241,7 +261,8 @@ class TaxPolicy:
                 res.attempts[k] += 1
                 tp = time.perf_counter()
                 try:
-                    clouds = split_observation(obs, names, phases, k, cfg.gripper_only, kinds)
+                    objects = phases[k]["action_objects"]
+                    clouds = split_observation(obs, label_map, k, objects, cfg.gripper_only)
                     t_hat = np.asarray(self.predictor(clouds, k, obs), np.float64)
                 except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
                     res.predict_s += time.perf_counter() - tp

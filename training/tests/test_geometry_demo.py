@@ -4,7 +4,9 @@ from taxpolicy import cli, demo_geometry
 def test_demo_recovers_transform_and_keyframes():
     r = demo_geometry.run(seed=3, n_points=256)
     assert r.sampled == 256
-    assert r.kept_after_outliers < 512  # the floating outliers were removed
+    # FPS alone would take every floating outlier (they are the farthest points); the outlier stage
+    # drops those without a neighbour within 0.1 m.
+    assert r.outliers_sampled < r.outliers == 20
     assert r.rotation_error_deg < 1e-3
     assert r.translation_error_mm < 1e-3
     # stop at the grasp pose, gripper change, stop after the lift, final frame (checked against a

@@ -1,18 +1,18 @@
-"""Policy: extraction parity with Rust, label kinds, oracle rollouts and the heuristic switches."""
+"""Policy: the live split is the training split, label kinds, oracle rollouts and the heuristic switches."""
 
 import numpy as np
 import pytest
 
 import pytax
 from taxpolicy.evaluate import eval_seeds, wilson_ci
-from taxpolicy.extract import (
-    episode_label_kinds,
-    gripper_only_sample,
-    kind_of_name,
-    label_kinds,
-    split_action_anchor,
+from taxpolicy.policy import (
+    OraclePredictor,
+    PolicyConfig,
+    TaxPolicy,
+    auxiliary_from_episode,
+    make_env,
+    split_observation,
 )
-from taxpolicy.policy import OraclePredictor, PolicyConfig, TaxPolicy, auxiliary_from_episode, make_env
 
 IMG = 32
 
@@ -24,33 +24,45 @@ def episode():
     return ep
 
 
-def test_label_kinds_from_names_match_the_episode(episode):
-    kinds = episode_label_kinds(episode.labels)
-    assert {d["id"]: kind_of_name(d["name"]) for d in episode.labels} == kinds
+def test_env_label_kinds_match_the_episode(episode):
     env = pytax.Env("pick_and_lift", image_size=IMG)
     env.reset(seed=3)
-    assert label_kinds(env.label_names) == kinds
-    assert kind_of_name("panda_link6") == "robot_arm" and kind_of_name("panda_link7") == "gripper"
-    assert kind_of_name("table") == "background" and kind_of_name("target") == "object"
+    assert env.labels == episode.labels
+    assert env.label_kinds == episode.label_kinds == {d["id"]: d["kind"] for d in episode.labels}
+    kinds = {episode.label_names[i]: k for i, k in episode.label_kinds.items()}
+    assert kinds["panda_link6"] == "robot_arm" and kinds["panda_link7"] == "gripper"
+    assert kinds["table"] == "background" and kinds["pick_and_lift_target"] == "object"
 
 
-def test_live_split_equals_keyframe_samples(episode):
-    names = {d["id"]: d["name"] for d in episode.labels}
-    samples = pytax.keyframe_samples(episode)
+@pytest.mark.parametrize("gripper_only", [False, True])
+def test_live_split_equals_keyframe_samples(episode, gripper_only):
+    samples = pytax.keyframe_samples(episode, gripper_only=gripper_only)
     assert len(samples) == len(episode.phases)
-    for s in samples:
+    assert any(p["action_objects"] for p in episode.phases)
+    kinds = episode.label_kinds
+    for s, full in zip(samples, pytax.keyframe_samples(episode), strict=True):
         k = s["phase_index"]
         obs = episode.observation(s["start_frame"])
-        for kinds in (episode_label_kinds(episode.labels), label_kinds(names)):
-            split = split_action_anchor(
-                obs["points"], obs["rgb"], obs["labels"], kinds, names, k, episode.phases[k]["action_objects"]
-            )
+        split = split_observation(obs, episode.labels, k, episode.phases[k]["action_objects"], gripper_only)
+        for key in ("points", "rgb", "labels"):
             for side in ("action", "anchor"):
-                assert set(np.unique(split[f"{side}_labels"])) == set(np.unique(s[f"{side}_labels"]))
-                assert len(split[f"{side}_points"]) == len(s[f"{side}_points"])
-        only = gripper_only_sample(s, episode_label_kinds(episode.labels))
-        assert {kind_of_name(names[i]) for i in np.unique(only["action_labels"])} == {"gripper"}
-        np.testing.assert_array_equal(only["T_star"], s["T_star"])
+                np.testing.assert_array_equal(split[f"{side}_{key}"], s[f"{side}_{key}"])
+        action_kinds = {kinds[int(i)] for i in np.unique(s["action_labels"])}
+        objects = episode.phases[k]["action_objects"]
+        assert action_kinds == ({"gripper"} if gripper_only or not objects else {"gripper", "object"})
+        np.testing.assert_array_equal(s["T_star"], full["T_star"])
+
+
+def test_split_errors_are_value_errors(episode):
+    labels = np.asarray(episode.observation(0)["labels"])
+    no_gripper = [d for d in episode.labels if d["kind"] != "gripper"]
+    with pytest.raises(ValueError, match="no gripper labels"):
+        pytax.split_action_anchor(labels, no_gripper, 0, [])
+    with pytest.raises(ValueError, match="no label named"):
+        pytax.split_action_anchor(labels, episode.labels, 0, ["no_such_body"])
+    table = [d["id"] for d in episode.labels if d["kind"] == "background"]
+    with pytest.raises(ValueError, match="action cloud is empty"):
+        pytax.split_action_anchor(np.full(5, table[0], np.int32), episode.labels, 1, [])
 
 
 def test_auxiliary_from_a_demo(episode):
