@@ -85,6 +85,9 @@ def test_unknown_task_and_bad_actions():
     far[:3, 3] = [3.0, 0.0, 1.0]
     _, reward, terminated, _, info = env.step({"pose": far, "gripper_open": True})
     assert reward == 0.0 and not terminated and info["failure"] is not None
+    assert issubclass(info["error"], pytax.PlanningError) and info["error"] is not pytax.PlanningError
+    assert issubclass(pytax.PlanningError, pytax.SimulationError)
+    assert issubclass(pytax.SimulationError, RuntimeError)
 
 
 def test_env_reset_and_step_are_deterministic_per_seed():
@@ -163,5 +166,7 @@ def test_planner_heuristics_are_switchable():
     *_, info_off = off.step({"pose": far})
     assert info_on["perturbation_tries"] == 10 and info_off["perturbation_tries"] == 0
     assert info_on["failure"] == info_off["failure"] == "all goal configurations are in collision"
+    # The failure also comes typed.
+    assert info_off["error"] is pytax.GoalInCollisionError and info_off["error"].kind == "goal_in_collision"
     with pytest.raises(ValueError, match="planner_z_offset"):
         pytax.Env("reach_target", planner_z_offset=-1.0)

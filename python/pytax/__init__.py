@@ -12,6 +12,12 @@ wraps it as a real ``gymnasium.Env``), ``run_expert``, ``generate_demos``, ``DEF
 Episodes (MCAP logs): ``read_episode``, ``Episode.write``, ``episode_summary``,
 ``keyframe_samples``, ``split_action_anchor`` (its action/anchor rule on any labelled cloud).
 
+Errors: ``SimulationError`` (a ``RuntimeError``) for simulator failures, and its subclass
+``PlanningError`` with one subclass per planning failure (``UnreachableError``,
+``GoalInCollisionError``, ``StartInCollisionError``, ``NoPathError``, ``OutsideWorkspaceError``,
+``StartOutOfLimitsError``, ``LineInfeasibleError``; each has a ``kind`` code). ``Env.step`` does
+not raise them for planning failures: ``info["error"]`` holds the class.
+
 Every function takes numpy arrays (float32 or float64 where points are concerned), releases
 the GIL for heavy work and raises ``ValueError`` with the Rust message on bad input.
 
@@ -26,7 +32,16 @@ from pytax._native import (
     DEFAULT_CAMERAS,
     Env,
     Episode,
+    GoalInCollisionError,
+    LineInfeasibleError,
+    NoPathError,
+    OutsideWorkspaceError,
     Panda,
+    PlanningError,
+    SimulationError,
+    StartInCollisionError,
+    StartOutOfLimitsError,
+    UnreachableError,
     __version__,
     detect_keyframes,
     downsample,
@@ -50,7 +65,16 @@ __all__ = [
     "DEFAULT_CAMERAS",
     "Env",
     "Episode",
+    "GoalInCollisionError",
+    "LineInfeasibleError",
+    "NoPathError",
+    "OutsideWorkspaceError",
     "Panda",
+    "PlanningError",
+    "SimulationError",
+    "StartInCollisionError",
+    "StartOutOfLimitsError",
+    "UnreachableError",
     "__version__",
     "detect_keyframes",
     "downsample",

@@ -9,6 +9,22 @@ import numpy.typing as npt
 
 __version__: str
 
+class SimulationError(RuntimeError):
+    """The simulator failed (scene, robot model, episode, planner or I/O)."""
+
+class PlanningError(SimulationError):
+    """No motion to the goal could be planned; the subclass says why."""
+
+    kind: str
+
+class UnreachableError(PlanningError): ...
+class GoalInCollisionError(PlanningError): ...
+class StartInCollisionError(PlanningError): ...
+class NoPathError(PlanningError): ...
+class OutsideWorkspaceError(PlanningError): ...
+class StartOutOfLimitsError(PlanningError): ...
+class LineInfeasibleError(PlanningError): ...
+
 def procrustes(
     src: npt.ArrayLike, dst: npt.ArrayLike, weights: npt.ArrayLike | None = None
 ) -> npt.NDArray[np.float64]:
@@ -218,7 +234,10 @@ class Env:
     def reset(self, seed: int | None = None) -> tuple[dict, dict]:
         """Builds the scene of `seed`; returns (obs, info)."""
     def step(self, action: dict) -> tuple[dict, float, bool, bool, dict]:
-        """action = {"pose": (4, 4), "gripper_open": bool, "ignore_collisions": bool}."""
+        """action = {"pose": (4, 4), "gripper_open": bool, "ignore_collisions": bool}.
+
+        A planning failure is not raised: info["failure"] is its message and info["error"] its
+        PlanningError subclass (the class; None when the step planned)."""
     def episode(self, images: bool = True) -> Episode:
         """The episode recorded since the last reset."""
     def expert_actions(self) -> list[dict]:

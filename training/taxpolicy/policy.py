@@ -206,11 +206,14 @@ class RolloutResult:
 
 
 def classify(info: Mapping[str, Any]) -> str:
-    return (
-        "prediction_outside_workspace"
-        if info.get("failure_kind") == "OutsideWorkspace"
-        else "motion_planning_failure"
-    )
+    """The REASONS entry of a step's planning failure (``info["error"]``, a ``pytax.PlanningError``
+    subclass)."""
+    import pytax
+
+    error = info.get("error")
+    if isinstance(error, type) and issubclass(error, pytax.OutsideWorkspaceError):
+        return "prediction_outside_workspace"
+    return "motion_planning_failure"
 
 
 class TaxPolicy:

@@ -10,6 +10,7 @@ from taxpolicy.policy import (
     PolicyConfig,
     TaxPolicy,
     auxiliary_from_episode,
+    classify,
     make_env,
     split_observation,
 )
@@ -63,6 +64,12 @@ def test_split_errors_are_value_errors(episode):
     table = [d["id"] for d in episode.labels if d["kind"] == "background"]
     with pytest.raises(ValueError, match="action cloud is empty"):
         pytax.split_action_anchor(np.full(5, table[0], np.int32), episode.labels, 1, [])
+
+
+def test_failures_are_classified_by_type():
+    assert classify({"error": pytax.OutsideWorkspaceError}) == "prediction_outside_workspace"
+    assert classify({"error": pytax.UnreachableError}) == "motion_planning_failure"
+    assert classify({"failure_kind": "OutsideWorkspace"}) == "motion_planning_failure"
 
 
 def test_auxiliary_from_a_demo(episode):

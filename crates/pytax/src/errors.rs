@@ -1,10 +1,150 @@
-//! Rust errors and panics become Python exceptions with the Rust message.
+//! Rust errors and panics become Python exceptions with the Rust message. Simulator and planner
+//! failures get their own classes (registered in the module), so that Python tells them apart by
+//! type rather than by message:
+//!
+//! ```text
+//! RuntimeError
+//! └── SimulationError
+//!     └── PlanningError          (.kind: a stable snake_case code)
+//!         ├── UnreachableError, GoalInCollisionError, StartInCollisionError, NoPathError,
+//!         └── OutsideWorkspaceError, StartOutOfLimitsError, LineInfeasibleError
+//! ```
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+use planner::{PlanFailure, PlannerError};
+use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyType;
 use pyo3::PyErr;
 use taxpose_core::CoreError;
+use taxsim::SimError;
+
+create_exception!(
+    pytax._native,
+    SimulationError,
+    PyRuntimeError,
+    "The simulator failed (scene, robot model, episode, planner or I/O)."
+);
+create_exception!(
+    pytax._native,
+    PlanningError,
+    SimulationError,
+    "No motion to the goal could be planned; the subclass (and `kind`) says why."
+);
+create_exception!(
+    pytax._native,
+    UnreachableError,
+    PlanningError,
+    "No IK solution for the goal pose."
+);
+create_exception!(
+    pytax._native,
+    GoalInCollisionError,
+    PlanningError,
+    "Every goal configuration collides."
+);
+create_exception!(
+    pytax._native,
+    StartInCollisionError,
+    PlanningError,
+    "The start configuration collides."
+);
+create_exception!(
+    pytax._native,
+    NoPathError,
+    PlanningError,
+    "No path within the planning budget."
+);
+create_exception!(
+    pytax._native,
+    OutsideWorkspaceError,
+    PlanningError,
+    "The goal is outside the workspace."
+);
+create_exception!(
+    pytax._native,
+    StartOutOfLimitsError,
+    PlanningError,
+    "The start violates joint limits."
+);
+create_exception!(
+    pytax._native,
+    LineInfeasibleError,
+    PlanningError,
+    "An ignore-collisions line is infeasible."
+);
+
+/// Every planning failure: its class, its `kind` code.
+fn planning_class(
+    py: Python<'_>,
+    f: PlanFailure,
+) -> (Bound<'_, pyo3::types::PyType>, &'static str) {
+    match f {
+        PlanFailure::Unreachable => (py.get_type::<UnreachableError>(), "unreachable"),
+        PlanFailure::GoalInCollision => {
+            (py.get_type::<GoalInCollisionError>(), "goal_in_collision")
+        }
+        PlanFailure::StartInCollision => {
+            (py.get_type::<StartInCollisionError>(), "start_in_collision")
+        }
+        PlanFailure::NoPathInBudget => (py.get_type::<NoPathError>(), "no_path_in_budget"),
+        PlanFailure::OutsideWorkspace => {
+            (py.get_type::<OutsideWorkspaceError>(), "outside_workspace")
+        }
+        PlanFailure::StartOutOfLimits => (
+            py.get_type::<StartOutOfLimitsError>(),
+            "start_out_of_limits",
+        ),
+        PlanFailure::LineInfeasible => (py.get_type::<LineInfeasibleError>(), "line_infeasible"),
+    }
+}
+
+const ALL_FAILURES: [PlanFailure; 7] = [
+    PlanFailure::Unreachable,
+    PlanFailure::GoalInCollision,
+    PlanFailure::StartInCollision,
+    PlanFailure::NoPathInBudget,
+    PlanFailure::OutsideWorkspace,
+    PlanFailure::StartOutOfLimits,
+    PlanFailure::LineInfeasible,
+];
+
+/// Adds the exception classes to the module, each planning class with its `kind`.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("SimulationError", py.get_type::<SimulationError>())?;
+    m.add("PlanningError", py.get_type::<PlanningError>())?;
+    py.get_type::<PlanningError>().setattr("kind", "planning")?;
+    for f in ALL_FAILURES {
+        let (cls, kind) = planning_class(py, f);
+        cls.setattr("kind", kind)?;
+        m.add(cls.name()?.to_string(), cls)?;
+    }
+    Ok(())
+}
+
+/// The exception class of a planning failure (what `Env.step` reports in `info["error"]`: a
+/// class rather than an instance, so that equal steps give equal infos).
+pub fn planning_error_type(py: Python<'_>, f: PlanFailure) -> Bound<'_, PyType> {
+    planning_class(py, f).0
+}
+
+/// Input problems are ValueError; planning failures their `PlanningError` class; everything else
+/// the simulator reports is `SimulationError`.
+pub fn sim_err(e: SimError) -> PyErr {
+    match e {
+        SimError::UnknownTask { .. } | SimError::InvalidAction(_) | SimError::Core(_) => {
+            PyValueError::new_err(e.to_string())
+        }
+        SimError::Planner(PlannerError::IkFailed(f)) => {
+            let msg = f.to_string();
+            Python::attach(|py| PyErr::from_type(planning_error_type(py, f), msg))
+        }
+        _ => SimulationError::new_err(e.to_string()),
+    }
+}
 
 /// Input errors are `ValueError`.
 pub fn core_err(e: CoreError) -> PyErr {

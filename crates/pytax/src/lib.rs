@@ -16,6 +16,7 @@ mod sim;
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
     m.add_function(wrap_pyfunction!(geometry::procrustes, m)?)?;
     m.add_function(wrap_pyfunction!(geometry::procrustes_batch, m)?)?;
     m.add_function(wrap_pyfunction!(geometry::two_way_procrustes, m)?)?;

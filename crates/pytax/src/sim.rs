@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use numpy::{AllowTypeChange, PyArrayLike2};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use taxpose_core::log::WriteOptions;
@@ -14,18 +14,8 @@ use taxsim::{SimError, StepInfo};
 use crate::arrays::{pose_from_array, pose_to_array};
 use crate::dicts::{label_dicts, label_kinds, obs_dict};
 use crate::episode::PyEpisode;
-use crate::errors::guard;
+use crate::errors::{guard, planning_error_type, sim_err};
 use crate::phases::phase_dicts;
-
-/// Input problems are ValueError; everything else the simulator reports is RuntimeError.
-pub fn sim_err(e: SimError) -> PyErr {
-    match e {
-        SimError::UnknownTask { .. } | SimError::InvalidAction(_) | SimError::Core(_) => {
-            PyValueError::new_err(e.to_string())
-        }
-        _ => PyRuntimeError::new_err(e.to_string()),
-    }
-}
 
 fn config(
     image_size: u32,
@@ -78,6 +68,8 @@ fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>>
     d.set_item("success", i.success)?;
     d.set_item("failure", i.failure.map(|f| f.to_string()))?;
     d.set_item("failure_kind", i.failure.map(|f| format!("{f:?}")))?;
+    // The failure's exception class, for `issubclass` checks (nothing is raised).
+    d.set_item("error", i.failure.map(|f| planning_error_type(py, f)))?;
     d.set_item("executions", i.executions)?;
     d.set_item("perturbation_tries", i.perturbation_tries)?;
     d.set_item("z_offset_waypoint", i.z_offset_waypoint)?;
