@@ -179,3 +179,20 @@ def test_foxglove_messages_decode(written):
     fields = {f.name: f.offset for f in clouds[0].fields}
     assert fields == {"x": 0, "y": 4, "z": 8, "red": 12, "green": 13, "blue": 14, "label": 16}
     assert clouds[0].point_stride == 20
+
+
+def test_recorded_keyframes_are_the_source_and_other_rules_need_their_frames():
+    ep = pytax.run_expert("pick_and_lift", 3, image_size=32)
+    recorded = [e["frame"] for e in ep.events if e["kind"] == "keyframe"]
+    assert ep.keyframes == recorded == ep.keyframes_with()
+    assert ep.observed_frames == [0, *recorded]
+    stored = pytax.keyframe_samples(ep)
+    again = pytax.keyframe_samples(ep, recompute=True)
+    assert [(s["start_frame"], s["key_frame"]) for s in stored] == [
+        (s["start_frame"], s["key_frame"]) for s in again
+    ]
+    # The pregrasp rule starts a phase at the frame before a gripper change, which the recorder
+    # never rendered: a clear error, not samples cut from other frames.
+    assert ep.keyframes_with(variant="pregrasp") != recorded
+    with pytest.raises(ValueError, match="has no observation; the episode has observations at frames"):
+        pytax.keyframe_samples(ep, variant="pregrasp")

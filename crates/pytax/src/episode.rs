@@ -446,3 +446,19 @@ pub fn synthetic_episode(seed: u64) -> PyEpisode {
         inner: log::synthetic_episode(seed),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recorded_keyframes_win_over_the_rule() {
+        let mut ep = log::synthetic_episode(0);
+        let rule = ep.keyframes(&KeyframeParams::default()).unwrap();
+        ep.events.retain(|e| !matches!(e, Event::Keyframe { .. }));
+        assert_eq!(stored_or_default_keyframes(&ep).unwrap(), rule);
+        ep.events.push(Event::Keyframe { frame: 5 });
+        ep.events.push(Event::Keyframe { frame: 2 });
+        assert_eq!(stored_or_default_keyframes(&ep).unwrap(), vec![2, 5]);
+    }
+}

@@ -181,8 +181,15 @@ pub fn keyframe_samples_with(
             let key = keyframes[k];
             let frame = &episode.frames[start];
             let obs = frame.observation.as_ref().ok_or_else(|| {
+                let observed: Vec<usize> = (0..episode.frames.len())
+                    .filter(|&i| episode.frames[i].observation.is_some())
+                    .collect();
+                // Recorders render only their own keyframes: another rule's start frames (e.g.
+                // the pregrasp variant's frame before a gripper change) were never rendered.
                 CoreError::InvalidEpisode(format!(
-                    "frame {start} (start of phase {k}) has no observation"
+                    "frame {start} (start of phase {k}) has no observation; the episode has \
+                     observations at frames {observed:?} only (keyframes {keyframes:?} need \
+                     their start frames rendered)"
                 ))
             })?;
             let (action, anchor) =
