@@ -95,3 +95,12 @@ def test_oracle_eval_with_jobs_matches_one_process_and_logs_memory(tmp_path):
     timing = json.loads((tmp_path / "two.timing.json").read_text())
     (last,) = timing["rss_mb"]
     assert last["episodes"] == 3 and last["main_mb"] > 0 and last["workers_mb"] > 0
+
+
+def test_demos_without_the_wrist_camera_are_the_expert_demos_with_four_cameras(tmp_path):
+    (path,) = bench.generate_demo_set("reach_target", 1, 0, tmp_path, IMG, wrist=False)
+    ep = pytax.read_episode(path)
+    assert sorted(ep.observation(0)["images"]) == ["front", "left_shoulder", "overhead", "right_shoulder"]
+    cams = [c for c in pytax.DEFAULT_CAMERAS if c != "wrist"]
+    same = pytax.run_expert("reach_target", ep.seed, image_size=IMG, cameras=cams)
+    assert (same.joint_positions == ep.joint_positions).all() and ep.keyframes == same.keyframes
