@@ -167,6 +167,7 @@ def test_planner_heuristics_are_switchable():
     assert info_on["perturbation_tries"] == 10 and info_off["perturbation_tries"] == 0
     assert info_on["failure"] == info_off["failure"] == "all goal configurations are in collision"
     # The failure also comes typed.
-    assert info_off["error"] is pytax.GoalInCollisionError and info_off["error"].kind == "goal_in_collision"
+    assert info_off["error"] is pytax.GoalInCollisionError
+    assert info_off["failure_kind"] == pytax.GoalInCollisionError.kind == "goal_in_collision"
     with pytest.raises(ValueError, match="planner_z_offset"):
         pytax.Env("reach_target", planner_z_offset=-1.0)

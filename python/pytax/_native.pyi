@@ -236,8 +236,9 @@ class Env:
     def step(self, action: dict) -> tuple[dict, float, bool, bool, dict]:
         """action = {"pose": (4, 4), "gripper_open": bool, "ignore_collisions": bool}.
 
-        A planning failure is not raised: info["failure"] is its message and info["error"] its
-        PlanningError subclass (the class; None when the step planned)."""
+        A planning failure is not raised: info["failure"] is its message, info["error"] its
+        PlanningError subclass (the class; None when the step planned) and info["failure_kind"]
+        that class's kind code (e.g. "outside_workspace")."""
     def episode(self, images: bool = True) -> Episode:
         """The episode recorded since the last reset."""
     def expert_actions(self) -> list[dict]:

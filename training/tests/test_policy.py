@@ -69,7 +69,6 @@ def test_split_errors_are_value_errors(episode):
 def test_failures_are_classified_by_type():
     assert classify({"error": pytax.OutsideWorkspaceError}) == "prediction_outside_workspace"
     assert classify({"error": pytax.UnreachableError}) == "motion_planning_failure"
-    assert classify({"failure_kind": "OutsideWorkspace"}) == "motion_planning_failure"
 
 
 def test_auxiliary_from_a_demo(episode):

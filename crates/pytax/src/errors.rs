@@ -76,28 +76,30 @@ create_exception!(
     "An ignore-collisions line is infeasible."
 );
 
-/// Every planning failure: its class, its `kind` code.
-fn planning_class(
-    py: Python<'_>,
-    f: PlanFailure,
-) -> (Bound<'_, pyo3::types::PyType>, &'static str) {
+/// The exception class of a planning failure (what `Env.step` reports in `info["error"]`: a
+/// class rather than an instance, so that equal steps give equal infos).
+pub fn planning_error_type(py: Python<'_>, f: PlanFailure) -> Bound<'_, PyType> {
     match f {
-        PlanFailure::Unreachable => (py.get_type::<UnreachableError>(), "unreachable"),
-        PlanFailure::GoalInCollision => {
-            (py.get_type::<GoalInCollisionError>(), "goal_in_collision")
-        }
-        PlanFailure::StartInCollision => {
-            (py.get_type::<StartInCollisionError>(), "start_in_collision")
-        }
-        PlanFailure::NoPathInBudget => (py.get_type::<NoPathError>(), "no_path_in_budget"),
-        PlanFailure::OutsideWorkspace => {
-            (py.get_type::<OutsideWorkspaceError>(), "outside_workspace")
-        }
-        PlanFailure::StartOutOfLimits => (
-            py.get_type::<StartOutOfLimitsError>(),
-            "start_out_of_limits",
-        ),
-        PlanFailure::LineInfeasible => (py.get_type::<LineInfeasibleError>(), "line_infeasible"),
+        PlanFailure::Unreachable => py.get_type::<UnreachableError>(),
+        PlanFailure::GoalInCollision => py.get_type::<GoalInCollisionError>(),
+        PlanFailure::StartInCollision => py.get_type::<StartInCollisionError>(),
+        PlanFailure::NoPathInBudget => py.get_type::<NoPathError>(),
+        PlanFailure::OutsideWorkspace => py.get_type::<OutsideWorkspaceError>(),
+        PlanFailure::StartOutOfLimits => py.get_type::<StartOutOfLimitsError>(),
+        PlanFailure::LineInfeasible => py.get_type::<LineInfeasibleError>(),
+    }
+}
+
+/// The stable code of a planning failure: its class's `kind` and `info["failure_kind"]`.
+pub fn planning_kind(f: PlanFailure) -> &'static str {
+    match f {
+        PlanFailure::Unreachable => "unreachable",
+        PlanFailure::GoalInCollision => "goal_in_collision",
+        PlanFailure::StartInCollision => "start_in_collision",
+        PlanFailure::NoPathInBudget => "no_path_in_budget",
+        PlanFailure::OutsideWorkspace => "outside_workspace",
+        PlanFailure::StartOutOfLimits => "start_out_of_limits",
+        PlanFailure::LineInfeasible => "line_infeasible",
     }
 }
 
@@ -118,17 +120,11 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("PlanningError", py.get_type::<PlanningError>())?;
     py.get_type::<PlanningError>().setattr("kind", "planning")?;
     for f in ALL_FAILURES {
-        let (cls, kind) = planning_class(py, f);
-        cls.setattr("kind", kind)?;
+        let cls = planning_error_type(py, f);
+        cls.setattr("kind", planning_kind(f))?;
         m.add(cls.name()?.to_string(), cls)?;
     }
     Ok(())
-}
-
-/// The exception class of a planning failure (what `Env.step` reports in `info["error"]`: a
-/// class rather than an instance, so that equal steps give equal infos).
-pub fn planning_error_type(py: Python<'_>, f: PlanFailure) -> Bound<'_, PyType> {
-    planning_class(py, f).0
 }
 
 /// Input problems are ValueError; planning failures their `PlanningError` class; everything else

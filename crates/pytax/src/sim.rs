@@ -14,7 +14,7 @@ use taxsim::{SimError, StepInfo};
 use crate::arrays::{pose_from_array, pose_to_array};
 use crate::dicts::{label_dicts, label_kinds, obs_dict};
 use crate::episode::PyEpisode;
-use crate::errors::{guard, planning_error_type, sim_err};
+use crate::errors::{guard, planning_error_type, planning_kind, sim_err};
 use crate::phases::phase_dicts;
 
 fn config(
@@ -67,7 +67,7 @@ fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>>
     let d = PyDict::new(py);
     d.set_item("success", i.success)?;
     d.set_item("failure", i.failure.map(|f| f.to_string()))?;
-    d.set_item("failure_kind", i.failure.map(|f| format!("{f:?}")))?;
+    d.set_item("failure_kind", i.failure.map(planning_kind))?;
     // The failure's exception class, for `issubclass` checks (nothing is raised).
     d.set_item("error", i.failure.map(|f| planning_error_type(py, f)))?;
     d.set_item("executions", i.executions)?;
