@@ -59,6 +59,10 @@ def test_split_errors_are_value_errors(episode):
     no_gripper = [d for d in episode.labels if d["kind"] != "gripper"]
     with pytest.raises(ValueError, match="no gripper labels"):
         pytax.split_action_anchor(labels, no_gripper, 0, [])
+    with pytest.raises(ValueError, match="unknown label kind"):
+        pytax.split_action_anchor(labels, [{**episode.labels[0], "kind": "arm"}], 0, [])
+    with pytest.raises(ValueError, match="needs \"kind\""):
+        pytax.split_action_anchor(labels, [{"id": 0, "name": "x"}], 0, [])
     with pytest.raises(ValueError, match="no label named"):
         pytax.split_action_anchor(labels, episode.labels, 0, ["no_such_body"])
     table = [d["id"] for d in episode.labels if d["kind"] == "background"]

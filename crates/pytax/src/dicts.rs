@@ -80,29 +80,29 @@ pub(crate) fn obs_dict<'py>(
     Ok(d)
 }
 
-/// The kinds' names as Python sees them.
-const KIND_NAMES: [(LabelKind, &str); 4] = [
-    (LabelKind::Background, "background"),
-    (LabelKind::RobotArm, "robot_arm"),
-    (LabelKind::Gripper, "gripper"),
-    (LabelKind::Object, "object"),
+const KINDS: [LabelKind; 4] = [
+    LabelKind::Background,
+    LabelKind::RobotArm,
+    LabelKind::Gripper,
+    LabelKind::Object,
 ];
 
+/// A kind's name as Python sees it.
 pub(crate) fn kind_name(kind: LabelKind) -> &'static str {
-    KIND_NAMES
-        .iter()
-        .find(|(k, _)| *k == kind)
-        .map(|(_, n)| *n)
-        .unwrap_or("object")
+    match kind {
+        LabelKind::Background => "background",
+        LabelKind::RobotArm => "robot_arm",
+        LabelKind::Gripper => "gripper",
+        LabelKind::Object => "object",
+    }
 }
 
 fn parse_kind(name: &str) -> PyResult<LabelKind> {
-    KIND_NAMES
-        .iter()
-        .find(|(_, n)| *n == name)
-        .map(|(k, _)| *k)
+    KINDS
+        .into_iter()
+        .find(|&k| kind_name(k) == name)
         .ok_or_else(|| {
-            let known: Vec<&str> = KIND_NAMES.iter().map(|(_, n)| *n).collect();
+            let known: Vec<&str> = KINDS.into_iter().map(kind_name).collect();
             value_err(format!("unknown label kind {name:?}; kinds are {known:?}"))
         })
 }
