@@ -44,11 +44,10 @@ pub mod procrustes;
 pub mod sampling;
 pub mod se3;
 
-/// The former name of [`episode_log`], kept while the Python bindings still import it.
-#[doc(hidden)]
-pub use episode_log as log;
-
-pub use dataset::{keyframe_samples, split_action_anchor, ActionPlacement, PhaseSample};
+pub use dataset::{
+    keyframe_samples, keyframe_samples_with, split_action_anchor, ActionPlacement, PhaseSample,
+    SampleOptions, SplitLabels,
+};
 pub use episode::{
     Action, BodyPose, CameraImage, Episode, Frame, LabelInfo, LabelKind, Observation,
 };
@@ -60,5 +59,5 @@ pub use neighbors::{knn, remove_outliers};
 pub use phase::{GoalSymmetry, PhaseSpec};
 pub use pointcloud::PointCloud;
 pub use procrustes::{procrustes, procrustes_batch, procrustes_batch_flat, two_way_procrustes};
-pub use sampling::{farthest_point_sample, voxel_downsample};
+pub use sampling::{downsample, farthest_point_sample, voxel_downsample, DownsampleParams};
 pub use se3::{cross_pose, Pose};
