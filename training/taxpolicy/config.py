@@ -67,6 +67,7 @@ class ModelConfig:
     layer_norm: str = "dcp"  # "dcp": (x - mean) / (std + eps) (authors); "native": torch's F.layer_norm
     fused_attention: bool = False  # scaled_dot_product_attention where the probabilities are unused
     rgb_edges: bool = False  # with use_rgb: early fusion, DGCNN edges built from [xyz, rgb]
+    label_budget: bool = False  # each label down-sampled to its own share (data.label_budgets)
 
 
 @dataclass
@@ -76,6 +77,7 @@ class DataConfig:
     outlier_min_neighbors: int = 1
     seed: int = 0
     val_fraction: float = 0.1  # of the demos (files), at least one when there are two or more
+    label_budget: bool = False  # must equal model.label_budget, which the predictor reads
 
 
 @dataclass
@@ -132,6 +134,8 @@ class Config:
             raise ValueError("model.n_phases, model.k and model.n_points must be positive")
         if self.data.n_points != m.n_points:
             raise ValueError("data.n_points must equal model.n_points")
+        if self.data.label_budget != m.label_budget:
+            raise ValueError("data.label_budget must equal model.label_budget")
         return self
 
     def to_dict(self) -> dict[str, Any]:

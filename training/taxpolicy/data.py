@@ -76,22 +76,81 @@ def _rgb01(rgb: Any, n: int) -> np.ndarray:
     return rgb.astype(np.float32)
 
 
+def label_budgets(labels: np.ndarray, n: int) -> dict[int, int]:
+    """Points per label, summing to ``min(n, len(labels))``: every label gets an equal share, and a
+    label with fewer points than its share keeps all of them, the rest being shared again among the
+    others (water-filling). Farthest-point sampling spends points by extent, so next to the hand (a
+    third of a gripper-phase anchor's pixels) a target block kept 14-20 of 256 points and a finger
+    4-5; with shares each keeps a fixed part of the cloud."""
+    ids, counts = np.unique(np.asarray(labels), return_counts=True)
+    budget = dict.fromkeys(ids.tolist(), 0)
+    left, still = min(n, int(counts.sum())), list(zip(ids.tolist(), counts.tolist(), strict=True))
+    while left > 0 and still:
+        share, next_round = max(1, left // len(still)), []
+        for label, count in still:
+            take = min(count - budget[label], share, left)
+            budget[label] += take
+            left -= take
+            if budget[label] < count:
+                next_round.append((label, count))
+        still = next_round
+    return budget
+
+
+def _labelled_indices(
+    points: np.ndarray, labels: np.ndarray, n: int, seed: int, radius: float, min_neighbors: int
+) -> np.ndarray:
+    """The two-stage down-sampling run per label on its ``label_budgets`` share, padded to n by
+    seeded repeats when the labels' points (after outlier removal) fall short."""
+    parts = []
+    for label, count in label_budgets(labels, n).items():
+        if count:
+            members = np.flatnonzero(labels == label)
+            sub = downsample_indices(points[members], count, seed, radius, min_neighbors)
+            # A label kept whole is not padded inside itself: the padding is spread over all.
+            parts.append(members[np.unique(sub)] if count == len(members) else members[sub])
+    idx = np.concatenate(parts)
+    if len(idx) < n:
+        idx = np.concatenate([idx, np.random.default_rng(seed).choice(idx, n - len(idx))])
+    return idx
+
+
 def _cloud_indices(
-    points: np.ndarray, n: int, seed: int, radius: float, min_neighbors: int
+    points: np.ndarray,
+    n: int,
+    seed: int,
+    radius: float,
+    min_neighbors: int,
+    labels: np.ndarray | None = None,
 ) -> np.ndarray | slice:
-    """``downsample_indices``, except that a cloud of exactly n points is used as is."""
+    """``downsample_indices`` (per label with ``labels``), except that a cloud of exactly n points is
+    used as is."""
     if len(points) == n:
         return slice(None)
-    return downsample_indices(points, n, seed, radius, min_neighbors)
+    if labels is None:
+        return downsample_indices(points, n, seed, radius, min_neighbors)
+    if len(labels) != len(points):
+        raise ValueError(f"{len(labels)} labels for {len(points)} points")
+    if len(points) == 0:
+        raise ValueError("cannot down-sample an empty cloud")
+    return _labelled_indices(points, labels, n, seed, radius, min_neighbors)
 
 
 def prepare_cloud(
-    points: Any, rgb: Any, n: int, seed: int = 0, radius: float = 0.1, min_neighbors: int = 1
+    points: Any,
+    rgb: Any,
+    n: int,
+    seed: int = 0,
+    radius: float = 0.1,
+    min_neighbors: int = 1,
+    labels: Any = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """A raw (M, 3) cloud (+ optional RGB) -> (n, 3) float32 points and (n, 3) float32 RGB in [0, 1].
-    A cloud that already has exactly n points is used as is."""
+    With ``labels`` (M,) each label is down-sampled to its ``label_budgets`` share. A cloud that
+    already has exactly n points is used as is."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    idx = _cloud_indices(pts, n, seed, radius, min_neighbors)
+    lab = None if labels is None else np.asarray(labels).reshape(-1)
+    idx = _cloud_indices(pts, n, seed, radius, min_neighbors, lab)
     return pts[idx].astype(np.float32), _rgb01(rgb, len(pts))[idx].astype(np.float32)
 
 
@@ -108,9 +167,16 @@ def preprocess_samples(samples: Sequence[dict[str, Any]], cfg: DataConfig) -> di
         seed = cfg.seed + i
         for side in ("action", "anchor"):
             pts = np.asarray(s[f"{side}_points"], dtype=np.float64).reshape(-1, 3)
-            idx = _cloud_indices(pts, cfg.n_points, seed, cfg.outlier_radius, cfg.outlier_min_neighbors)
             labels = s.get(f"{side}_labels")
             labels = np.full(len(pts), -1, np.int32) if labels is None else np.asarray(labels, np.int32)
+            idx = _cloud_indices(
+                pts,
+                cfg.n_points,
+                seed,
+                cfg.outlier_radius,
+                cfg.outlier_min_neighbors,
+                labels if cfg.label_budget else None,
+            )
             out[f"{side}_points"].append(pts[idx].astype(np.float32))
             out[f"{side}_rgb"].append(_rgb01(s.get(f"{side}_rgb"), len(pts))[idx].astype(np.float32))
             out[f"{side}_labels"].append(labels[idx])
@@ -173,6 +239,8 @@ def cache_key(files: Sequence[Path], cfg: DataConfig) -> str:
         st = os.stat(f)
         h.update(f"{Path(f).resolve()}|{st.st_size}|{st.st_mtime_ns}\n".encode())
     settings = {k: getattr(cfg, k) for k in ("n_points", "outlier_radius", "outlier_min_neighbors", "seed")}
+    if cfg.label_budget:  # only when on, so that caches written before the option stay valid
+        settings["label_budget"] = True
     h.update(json.dumps(settings, sort_keys=True).encode())
     return h.hexdigest()[:24]
 

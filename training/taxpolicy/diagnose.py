@@ -88,7 +88,8 @@ def diagnose(
             k = int(s["phase_index"])
             rgb = (s["action_rgb"], s["anchor_rgb"]) if use_rgb else (None, None)
             pts = (s["action_points"], s["anchor_points"])
-            pred = predictor.predict_tcp(*pts, k, *rgb, tcp_pose=s["T_action"])
+            labels = {"action_labels": s["action_labels"], "anchor_labels": s["anchor_labels"]}
+            pred = predictor.predict_tcp(*pts, k, *rgb, tcp_pose=s["T_action"], **labels)
             true = np.asarray(s["T_next"], np.float64)
             r, f, t = pose_error(pred, true, int(s.get("symmetry", 1)))
             rot.setdefault(k, []).append(r)

@@ -143,8 +143,8 @@ class ModelPredictor:
 
     def __call__(self, clouds: dict[str, np.ndarray], phase_index: int, obs: Mapping[str, Any]) -> np.ndarray:
         args = (clouds["action_points"], clouds["anchor_points"], phase_index)
-        rgb = {"action_rgb": clouds["action_rgb"], "anchor_rgb": clouds["anchor_rgb"]}
-        return self.cloud.predict(*args, **rgb, tcp_pose=obs.get("gripper_pose"))
+        extra = {k: clouds.get(k) for k in ("action_rgb", "anchor_rgb", "action_labels", "anchor_labels")}
+        return self.cloud.predict(*args, **extra, tcp_pose=obs.get("gripper_pose"))
 
 
 class OraclePredictor:

@@ -41,10 +41,13 @@ class CloudPredictor:
         action_rgb: Any = None,
         anchor_rgb: Any = None,
         tcp_pose: Any = None,
+        action_labels: Any = None,
+        anchor_labels: Any = None,
     ) -> np.ndarray:
         """T_hat (4, 4) float64. ``tcp_pose``, the current TCP pose, is needed for the baseline only."""
         tcp = self._tcp(tcp_pose) if self.is_baseline else None
-        out = self._forward(action_points, anchor_points, phase_index, action_rgb, anchor_rgb)
+        labels = (action_labels, anchor_labels)
+        out = self._forward(action_points, anchor_points, phase_index, action_rgb, anchor_rgb, labels)
         return out if tcp is None else out @ np.linalg.inv(tcp)
 
     def predict_tcp(
@@ -55,10 +58,13 @@ class CloudPredictor:
         action_rgb: Any = None,
         anchor_rgb: Any = None,
         tcp_pose: Any = None,
+        action_labels: Any = None,
+        anchor_labels: Any = None,
     ) -> np.ndarray:
         """The next TCP pose (4, 4) float64. ``tcp_pose`` is needed for TAX-Pose only."""
         tcp = None if self.is_baseline else self._tcp(tcp_pose)
-        out = self._forward(action_points, anchor_points, phase_index, action_rgb, anchor_rgb)
+        labels = (action_labels, anchor_labels)
+        out = self._forward(action_points, anchor_points, phase_index, action_rgb, anchor_rgb, labels)
         return out if tcp is None else out @ tcp
 
     def _tcp(self, tcp_pose: Any) -> np.ndarray:
@@ -69,13 +75,23 @@ class CloudPredictor:
 
     @torch.no_grad()
     def _forward(
-        self, action_points: Any, anchor_points: Any, phase_index: int, action_rgb: Any, anchor_rgb: Any
+        self,
+        action_points: Any,
+        anchor_points: Any,
+        phase_index: int,
+        action_rgb: Any,
+        anchor_rgb: Any,
+        labels: tuple[Any, Any],
     ) -> np.ndarray:
-        """The model's own output, ``T_world`` (4, 4) float64, for one raw sample."""
+        """The model's own output, ``T_world`` (4, 4) float64, for one raw sample. The points' labels
+        are used (and needed) when the model was trained with ``label_budget``."""
         phase = phase_onehot(torch.tensor([phase_index]), self.n_phases)  # ValueError when out of range
         n = self.cfg.n_points
-        xa, ca = prepare_cloud(action_points, action_rgb, n)
-        xb, cb = prepare_cloud(anchor_points, anchor_rgb, n)
+        if self.cfg.label_budget and any(lab is None for lab in labels):
+            raise ValueError("the model was trained with label_budget: pass action_labels and anchor_labels")
+        use = self.cfg.label_budget
+        xa, ca = prepare_cloud(action_points, action_rgb, n, labels=labels[0] if use else None)
+        xb, cb = prepare_cloud(anchor_points, anchor_rgb, n, labels=labels[1] if use else None)
         model = self.model
         was_training = model.training
         model.eval()

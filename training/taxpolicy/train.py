@@ -380,6 +380,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rot-max", type=float, default=None, help="augmentation rotation bound (rad)")
     p.add_argument("--trans-max", type=float, default=None, help="augmentation translation bound (m)")
     p.add_argument("--rgb", action="store_true", help="late RGB fusion")
+    p.add_argument(
+        "--label-budget", action="store_true", help="down-sample each scene label to its own share of points"
+    )
     p.add_argument("--cache-dir", default=None, help="sample cache (default DEMOS/.cache)")
     p.add_argument("--resume", action="store_true", help="continue from RUN_DIR/checkpoint.pt")
     p.add_argument("--distributed", action="store_true", help="DDP under torchrun (gloo on CPU, nccl on GPU)")
@@ -403,6 +406,8 @@ def _cmd(args: argparse.Namespace) -> int:
         config.train.translation_max = args.trans_max
     if args.rgb:
         config.model.use_rgb = True
+    if args.label_budget:
+        config.model.label_budget = config.data.label_budget = True
     if args.device.startswith("cuda") and not torch.cuda.is_available():
         raise RuntimeError("--device cuda requested but CUDA is not available")
     arrays, hit = load_demos(args.demos, config.data, args.cache_dir)

@@ -21,7 +21,7 @@ class Replay:
             t[:3, 3] += offset
             self.t_hats.append(t @ np.linalg.inv(s["T_action"]))
 
-    def predict_tcp(self, action, anchor, k, action_rgb=None, anchor_rgb=None, tcp_pose=None):
+    def predict_tcp(self, action, anchor, k, action_rgb=None, anchor_rgb=None, tcp_pose=None, **labels):
         return self.t_hats.pop(0) @ tcp_pose
 
 
