@@ -1,22 +1,20 @@
-//! Bindings of the recorded episode and its MCAP log (taxpose-core `episode`, `log`, `dataset`).
+//! Bindings of the recorded episode and its MCAP log (taxpose-core `episode`, `episode_log`);
+//! the training samples cut from it are in `samples.rs`.
 
 use std::path::PathBuf;
 
 use numpy::ndarray::{Array1, Array3};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayLike1};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
 use pyo3::exceptions::{PyFileNotFoundError, PyIndexError, PyOSError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use taxpose_core::episode_log::{self as log, ObservationFrames, WriteOptions};
-use taxpose_core::{
-    self as core, ActionPlacement, CoreError, Episode, Event, KeyframeParams, KeyframeVariant,
-    SampleOptions,
-};
+use taxpose_core::{self as core, CoreError, Episode, Event, KeyframeParams, KeyframeVariant};
 
-use crate::arrays::{indices, pose_to_array, vec1};
-use crate::dicts::{cloud_into, label_dicts, label_kinds, labels_from_dicts, obs_dict, rows};
+use crate::arrays::pose_to_array;
+use crate::dicts::{label_dicts, label_kinds, obs_dict, rows};
 use crate::errors::{core_err, guard, value_err};
-use crate::phases::{phase_dicts, resolved_symmetries};
+use crate::phases::phase_dicts;
 
 /// File errors keep their Python type: a missing path is `FileNotFoundError`, other I/O
 /// failures `OSError`; everything else (corrupted or foreign files) is `ValueError`.
@@ -28,7 +26,11 @@ fn file_err(e: CoreError) -> PyErr {
     }
 }
 
-fn params(variant: &str, velocity_threshold: f64, stopped_buffer: i64) -> PyResult<KeyframeParams> {
+pub(crate) fn params(
+    variant: &str,
+    velocity_threshold: f64,
+    stopped_buffer: i64,
+) -> PyResult<KeyframeParams> {
     Ok(KeyframeParams {
         velocity_threshold,
         stopped_buffer,
@@ -301,7 +303,7 @@ impl PyEpisode {
 }
 
 /// The recorded keyframes, else the default rule's.
-fn stored_or_default_keyframes(ep: &Episode) -> Result<Vec<usize>, CoreError> {
+pub(crate) fn stored_or_default_keyframes(ep: &Episode) -> Result<Vec<usize>, CoreError> {
     match ep.recorded_keyframes() {
         Some(kf) => Ok(kf),
         None => ep.keyframes(&KeyframeParams::default()),
@@ -349,91 +351,6 @@ pub fn episode_summary<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'p
         d.set_item("start_time", s.start_time_ns as f64 * 1e-9)?;
         d.set_item("end_time", s.end_time_ns as f64 * 1e-9)?;
         Ok(d)
-    })
-}
-
-/// One training sample per phase (taxpose-core `dataset::keyframe_samples_with`) at the
-/// episode's recorded keyframes; `recompute=True` recomputes them under `variant` ("rlbench" or
-/// "pregrasp", default parameters), as does a variant other than "rlbench". teleport: move the
-/// action cloud by T* to the keyframe pose (the authors' `teleport_initial_to_final`);
-/// gripper_only: the action cloud is the gripper alone.
-#[pyfunction]
-#[pyo3(signature = (episode, variant="rlbench", teleport=false, gripper_only=false, recompute=false))]
-pub fn keyframe_samples<'py>(
-    py: Python<'py>,
-    episode: PyRef<'py, PyEpisode>,
-    variant: &str,
-    teleport: bool,
-    gripper_only: bool,
-    recompute: bool,
-) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    guard(|| {
-        let ep = &episode.inner;
-        let p = params(variant, 0.1, 4)?;
-        let recompute = recompute || p.variant != KeyframeVariant::Rlbench;
-        let options = SampleOptions {
-            placement: if teleport {
-                ActionPlacement::Teleport
-            } else {
-                ActionPlacement::Observed
-            },
-            gripper_only,
-        };
-        let samples = py
-            .detach(|| {
-                let kf = if recompute {
-                    ep.keyframes(&p)?
-                } else {
-                    stored_or_default_keyframes(ep)?
-                };
-                core::keyframe_samples_with(ep, &kf, &options)
-            })
-            .map_err(core_err)?;
-        let symmetries = resolved_symmetries(&ep.task, &ep.phases);
-        samples
-            .iter()
-            .map(|s| {
-                let d = PyDict::new(py);
-                d.set_item("phase", &s.phase)?;
-                d.set_item("phase_index", s.phase_index)?;
-                let symmetry = symmetries.get(s.phase_index).copied().unwrap_or_default();
-                d.set_item("symmetry", symmetry.code())?;
-                d.set_item("start_frame", s.start_frame)?;
-                d.set_item("key_frame", s.key_frame)?;
-                cloud_into(&d, "action_", &s.action)?;
-                cloud_into(&d, "anchor_", &s.anchor)?;
-                d.set_item("T_action", pose_to_array(py, &s.t_action))?;
-                d.set_item("T_next", pose_to_array(py, &s.t_next))?;
-                d.set_item("T_star", pose_to_array(py, &s.t_star))?;
-                Ok(d)
-            })
-            .collect()
-    })
-}
-
-/// Indices of the action and the anchor points of phase `phase_index` among the per-point
-/// `labels` (taxpose-core `SplitLabels`, the rule `keyframe_samples` cuts with). `label_map` is
-/// `Episode.labels` or `Env.labels`; `action_objects` the phase's (`phases[k]["action_objects"]`).
-/// ValueError when a side is empty or an action object is not in the label map.
-#[pyfunction]
-#[pyo3(signature = (labels, label_map, phase_index, action_objects, gripper_only=false))]
-pub fn split_action_anchor<'py>(
-    py: Python<'py>,
-    labels: PyArrayLike1<'py, i32, AllowTypeChange>,
-    label_map: Vec<Bound<'py, PyDict>>,
-    phase_index: usize,
-    action_objects: Vec<String>,
-    gripper_only: bool,
-) -> PyResult<(Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>)> {
-    guard(|| {
-        let map = labels_from_dicts(&label_map)?;
-        let split = core::SplitLabels::of_phase(&map, phase_index, &action_objects, gripper_only)
-            .map_err(core_err)?;
-        let l = labels.as_array();
-        let (action, anchor) = split
-            .indices(&vec1(&l), &phase_index.to_string())
-            .map_err(core_err)?;
-        Ok((indices(py, action), indices(py, anchor)))
     })
 }
 

@@ -142,14 +142,7 @@ pub fn farthest_point_sample<'py>(
     n: usize,
     seed: u64,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
-    guard(|| {
-        let v = points.as_array();
-        let p = rows3(&v, "points")?;
-        let idx = py
-            .detach(|| core::farthest_point_sample(&p, n, seed))
-            .map_err(core_err)?;
-        Ok(indices(py, idx))
-    })
+    point_indices(py, &points, |p| core::farthest_point_sample(p, n, seed))
 }
 
 /// Voxel-grid down-sampling: int64 indices, one per occupied voxel (the point nearest the
@@ -160,14 +153,7 @@ pub fn voxel_downsample<'py>(
     points: PyArrayLike2<'py, f32, AllowTypeChange>,
     voxel_size: f32,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
-    guard(|| {
-        let v = points.as_array();
-        let p = rows3(&v, "points")?;
-        let idx = py
-            .detach(|| core::voxel_downsample(&p, voxel_size))
-            .map_err(core_err)?;
-        Ok(indices(py, idx))
-    })
+    point_indices(py, &points, |p| core::voxel_downsample(p, voxel_size))
 }
 
 /// Radius outlier removal: int64 indices of the points with at least `min_neighbors` other
@@ -180,13 +166,8 @@ pub fn remove_outliers<'py>(
     radius: f32,
     min_neighbors: usize,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
-    guard(|| {
-        let v = points.as_array();
-        let p = rows3(&v, "points")?;
-        let idx = py
-            .detach(|| core::remove_outliers(&p, radius, min_neighbors))
-            .map_err(core_err)?;
-        Ok(indices(py, idx))
+    point_indices(py, &points, |p| {
+        core::remove_outliers(p, radius, min_neighbors)
     })
 }
 
@@ -203,18 +184,26 @@ pub fn downsample<'py>(
     radius: f32,
     min_neighbors: usize,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    let params = core::DownsampleParams {
+        n,
+        seed,
+        radius,
+        min_neighbors,
+    };
+    point_indices(py, &points, |p| core::downsample(p, &params))
+}
+
+/// The sampling bindings' common path: an `(N, 3)` cloud in, `sample` run without the GIL,
+/// its indices out as int64.
+fn point_indices<'py>(
+    py: Python<'py>,
+    points: &PyArrayLike2<'py, f32, AllowTypeChange>,
+    sample: impl FnOnce(&[[f32; 3]]) -> Result<Vec<usize>, core::CoreError> + Send,
+) -> PyResult<Bound<'py, PyArray1<i64>>> {
     guard(|| {
         let v = points.as_array();
         let p = rows3(&v, "points")?;
-        let params = core::DownsampleParams {
-            n,
-            seed,
-            radius,
-            min_neighbors,
-        };
-        let idx = py
-            .detach(|| core::downsample(&p, &params))
-            .map_err(core_err)?;
+        let idx = py.detach(|| sample(&p)).map_err(core_err)?;
         Ok(indices(py, idx))
     })
 }

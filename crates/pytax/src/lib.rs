@@ -11,6 +11,7 @@ mod errors;
 mod geometry;
 mod phases;
 mod robot;
+mod samples;
 mod sim;
 
 #[pymodule]
@@ -29,8 +30,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<episode::PyEpisode>()?;
     m.add_function(wrap_pyfunction!(episode::read_episode, m)?)?;
     m.add_function(wrap_pyfunction!(episode::episode_summary, m)?)?;
-    m.add_function(wrap_pyfunction!(episode::keyframe_samples, m)?)?;
-    m.add_function(wrap_pyfunction!(episode::split_action_anchor, m)?)?;
+    m.add_function(wrap_pyfunction!(samples::keyframe_samples, m)?)?;
+    m.add_function(wrap_pyfunction!(samples::split_action_anchor, m)?)?;
     m.add_function(wrap_pyfunction!(episode::synthetic_episode, m)?)?;
     m.add_class::<robot::PyPanda>()?;
     m.add_class::<sim::PyEnv>()?;
