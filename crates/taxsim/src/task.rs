@@ -4,7 +4,7 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use taxpose_core::PhaseSpec;
+use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use crate::error::SimResult;
 use crate::scene::{SceneSpec, COLORS, WORKSPACE_CENTER};
@@ -96,6 +96,18 @@ pub fn planar(x: f64, y: f64, z: f64, yaw: f64) -> Isometry3<f64> {
         Translation3::new(x, y, z),
         UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
     )
+}
+
+/// `sample_root`'s yaw range for tasks that may face any way.
+pub const ANY_YAW: (f64, f64) = (-std::f64::consts::PI, std::f64::consts::PI);
+
+/// The phases of a pre-grasp (open) and its grasp (closing), both goals symmetric by
+/// `symmetry` about the TCP axis; `grasp_ignores_collisions` is the grasp phase's flag.
+pub fn grasp_phases(symmetry: GoalSymmetry, grasp_ignores_collisions: bool) -> [PhaseSpec; 2] {
+    [
+        PhaseSpec::new("pregrasp", &[], true, false).with_symmetry(symmetry),
+        PhaseSpec::new("grasp", &[], false, grasp_ignores_collisions).with_symmetry(symmetry),
+    ]
 }
 
 /// RLBench's task placement: the task root anywhere in the workspace (shrunk by `margin` so

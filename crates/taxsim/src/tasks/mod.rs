@@ -6,6 +6,7 @@ mod push_button;
 mod put_knife_on_chopping_board;
 mod put_money_in_safe;
 mod reach_target;
+mod safe;
 mod slide_block_to_target;
 mod stack_wine;
 mod take_money_out_safe;

@@ -9,8 +9,8 @@ use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec, COLORS};
 use crate::sensors::Volume;
 use crate::task::{
-    distractor_colors, nearest_symmetric_yaw, planar, random_yaw, sample_root, spawn_in_boundary,
-    top_down, top_down_pick, SuccessProgress, Task, Waypoint,
+    distractor_colors, grasp_phases, nearest_symmetric_yaw, planar, random_yaw, sample_root,
+    spawn_in_boundary, top_down, top_down_pick, SuccessProgress, Task, Waypoint, ANY_YAW,
 };
 use crate::world::Sim;
 
@@ -46,9 +46,10 @@ impl Task for PickAndLift {
         // success cone would accept any yaw, but other yaws are told apart by the cloud, and a
         // twist on the straight-line lift is often infeasible for the arm (lift and final
         // turned 180 degrees: 4 of 10 seeds succeed; the fold picks the untwisted goal).
+        let [pregrasp, grasp] = grasp_phases(GoalSymmetry::Order(4), false);
         vec![
-            PhaseSpec::new("pregrasp", &[], true, false).with_symmetry(GoalSymmetry::Order(4)),
-            PhaseSpec::new("grasp", &[], false, false).with_symmetry(GoalSymmetry::Order(4)),
+            pregrasp,
+            grasp,
             PhaseSpec::new("lift", &["pick_and_lift_target"], false, true)
                 .with_symmetry(GoalSymmetry::Order(2)),
             PhaseSpec::new("final", &["pick_and_lift_target"], false, true)
@@ -57,12 +58,7 @@ impl Task for PickAndLift {
     }
 
     fn build_scene(&self, rng: &mut ChaCha8Rng) -> SimResult<SceneSpec> {
-        let root = sample_root(
-            rng,
-            0.05,
-            0.05,
-            (-std::f64::consts::PI, std::f64::consts::PI),
-        );
+        let root = sample_root(rng, 0.05, 0.05, ANY_YAW);
         let inner = (BOUNDARY_HALF.0 - BLOCK, BOUNDARY_HALF.1 - BLOCK);
         let sensor = spawn_in_boundary(rng, BOUNDARY_CENTER, inner, 1, 0.0, &[])?[0];
         let blocks = spawn_in_boundary(rng, BOUNDARY_CENTER, inner, 3, 0.1, &[])?;

@@ -19,8 +19,8 @@ use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec, COLORS};
 use crate::sensors::Volume;
 use crate::task::{
-    distractor_colors, nearest_symmetric_yaw, planar, random_yaw, sample_root, spawn_in_boundary,
-    top_down_pick, SuccessProgress, Task, Waypoint,
+    distractor_colors, grasp_phases, nearest_symmetric_yaw, planar, random_yaw, sample_root,
+    spawn_in_boundary, top_down_pick, SuccessProgress, Task, Waypoint, ANY_YAW,
 };
 use crate::world::Sim;
 
@@ -85,20 +85,16 @@ impl Task for PickUpCup {
     fn phases(&self) -> Vec<PhaseSpec> {
         // The hand's half turn at the wall (the fingers stay radial). Once held, the cup
         // hangs off the TCP axis with its handle: a turn would swing it through the scene.
+        let [pregrasp, grasp] = grasp_phases(GoalSymmetry::Order(2), false);
         vec![
-            PhaseSpec::new("pregrasp", &[], true, false).with_symmetry(GoalSymmetry::Order(2)),
-            PhaseSpec::new("grasp", &[], false, false).with_symmetry(GoalSymmetry::Order(2)),
+            pregrasp,
+            grasp,
             PhaseSpec::new("lift", &["cup1"], false, true).with_symmetry(GoalSymmetry::None),
         ]
     }
 
     fn build_scene(&self, rng: &mut ChaCha8Rng) -> SimResult<SceneSpec> {
-        let root = sample_root(
-            rng,
-            0.05,
-            0.05,
-            (-std::f64::consts::PI, std::f64::consts::PI),
-        );
+        let root = sample_root(rng, 0.05, 0.05, ANY_YAW);
         let inner = (BOUNDARY_HALF.0 - 0.066, BOUNDARY_HALF.1 - 0.066);
         // RLBench samples cup2 first, then the success sensor carrying cup1.
         let spots = spawn_in_boundary(rng, (0.0, 0.0), inner, 2, MIN_DISTANCE, &[])?;

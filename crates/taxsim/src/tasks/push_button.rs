@@ -7,7 +7,9 @@ use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec, SpringJoint, COLORS};
-use crate::task::{nearest_symmetric_yaw, sample_root, top_down, SuccessProgress, Task, Waypoint};
+use crate::task::{
+    nearest_symmetric_yaw, sample_root, top_down, SuccessProgress, Task, Waypoint, ANY_YAW,
+};
 use crate::world::Sim;
 
 pub struct PushButton;
@@ -38,12 +40,7 @@ impl Task for PushButton {
     }
 
     fn build_scene(&self, rng: &mut ChaCha8Rng) -> SimResult<SceneSpec> {
-        let root = sample_root(
-            rng,
-            0.15,
-            0.25,
-            (-std::f64::consts::PI, std::f64::consts::PI),
-        );
+        let root = sample_root(rng, 0.15, 0.25, ANY_YAW);
         let base = ObjectSpec::new(
             "push_button_target",
             BodyKind::Fixed,

@@ -30,7 +30,8 @@ use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, SceneSpec, ROBOT_BASE};
 use crate::sensors::Volume;
 use crate::task::{
-    planar, random_yaw, sample_root, spawn_in_boundary, SuccessProgress, Task, Waypoint,
+    grasp_phases, planar, random_yaw, sample_root, spawn_in_boundary, SuccessProgress, Task,
+    Waypoint,
 };
 use crate::world::Sim;
 
@@ -188,9 +189,10 @@ impl Task for PutKnifeOnChoppingBoard {
         // The horizontal hand's half turn at the handle (its roll, which the expert treats as
         // equivalent). Held, the knife lies across the TCP axis, blade one way: a half turn
         // would point the blade up out of the slot, or off the board.
+        let [pregrasp, grasp] = grasp_phases(GoalSymmetry::Order(2), false);
         vec![
-            PhaseSpec::new("pregrasp", &[], true, false).with_symmetry(GoalSymmetry::Order(2)),
-            PhaseSpec::new("grasp", &[], false, false).with_symmetry(GoalSymmetry::Order(2)),
+            pregrasp,
+            grasp,
             PhaseSpec::new("lift", &["knife"], false, true).with_symmetry(GoalSymmetry::None),
             PhaseSpec::new("place", &["knife"], true, false).with_symmetry(GoalSymmetry::None),
         ]

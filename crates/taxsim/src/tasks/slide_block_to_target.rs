@@ -20,7 +20,7 @@ use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, SceneSpec, COLORS, TABLE_TOP_Z};
 use crate::sensors::Volume;
 use crate::task::{
-    nearest_symmetric_yaw, planar, sample_root, top_down, SuccessProgress, Task, Waypoint,
+    nearest_symmetric_yaw, planar, sample_root, top_down, SuccessProgress, Task, Waypoint, ANY_YAW,
 };
 use crate::world::Sim;
 
@@ -56,12 +56,7 @@ impl Task for SlideBlockToTarget {
     }
 
     fn build_scene(&self, rng: &mut ChaCha8Rng) -> SimResult<SceneSpec> {
-        let root = sample_root(
-            rng,
-            0.08,
-            0.10,
-            (-std::f64::consts::PI, std::f64::consts::PI),
-        );
+        let root = sample_root(rng, 0.08, 0.10, ANY_YAW);
         let mut block = ObjectSpec::new(
             "block",
             BodyKind::Dynamic { mass: 0.356 },

@@ -19,7 +19,7 @@ use taxpose_core::{GoalSymmetry, PhaseSpec};
 use crate::error::SimResult;
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec};
 use crate::sensors::Volume;
-use crate::task::{planar, sample_root, top_down, SuccessProgress, Task, Waypoint};
+use crate::task::{grasp_phases, planar, sample_root, top_down, SuccessProgress, Task, Waypoint};
 use crate::world::Sim;
 
 pub struct StackWine;
@@ -87,9 +87,10 @@ impl Task for StackWine {
         // The horizontal hand's half turn at the neck (the fingers stay horizontal; a quarter
         // turn would close them along the neck). Held, the bottle lies across the TCP axis: a
         // half turn would stand it on its head, or turn its bottom away from the slot.
+        let [pregrasp, grasp] = grasp_phases(GoalSymmetry::Order(2), false);
         vec![
-            PhaseSpec::new("pregrasp", &[], true, false).with_symmetry(GoalSymmetry::Order(2)),
-            PhaseSpec::new("grasp", &[], false, false).with_symmetry(GoalSymmetry::Order(2)),
+            pregrasp,
+            grasp,
             PhaseSpec::new("lift", &["wine_bottle"], false, true).with_symmetry(GoalSymmetry::None),
             PhaseSpec::new("preplace", &["wine_bottle"], false, false)
                 .with_symmetry(GoalSymmetry::None),

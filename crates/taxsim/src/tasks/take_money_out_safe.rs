@@ -2,7 +2,7 @@
 //! it on the table (RLBench's take_money_out_safe, variation 0,
 //! `reference/rlbench10-facts.md` 2.9).
 //!
-//! The safe and the grasp are those of `put_money_in_safe` (see there): the gripper reaches
+//! The safe and the grasp are those of `put_money_in_safe` (built in `safe.rs`): the gripper reaches
 //! into the safe tilted 42 degrees below the horizontal and grasps the stack's top corner,
 //! approaching along the corner's bisector; the grasp is defined relative to the target stack,
 //! as RLBench re-attaches wp1 to it.
@@ -25,13 +25,14 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use taxpose_core::{GoalSymmetry, PhaseSpec};
 
-use super::put_money_in_safe::{
-    back_off, corner_grasp, money_object, safe_objects, tilted, APPROACH, MONEY, SAFE, SHELF_TOPS,
+use super::safe::{
+    corner_grasp, grasp_waypoints, held_bottom, money_extents, money_object_on, safe_objects,
+    tilted, SAFE, SHELF_TOPS,
 };
 use crate::error::SimResult;
 use crate::scene::SceneSpec;
 use crate::sensors::Volume;
-use crate::task::{planar, sample_root, SuccessProgress, Task, Waypoint};
+use crate::task::{grasp_phases, planar, sample_root, SuccessProgress, Task, Waypoint};
 use crate::world::Sim;
 
 pub struct TakeMoneyOutSafe;
@@ -81,9 +82,10 @@ impl Task for TakeMoneyOutSafe {
     fn phases(&self) -> Vec<PhaseSpec> {
         // As put_money_in_safe: the tilted hand's half turn at the corner; none once the
         // stack hangs from it.
+        let [pregrasp, grasp] = grasp_phases(GoalSymmetry::Order(2), true);
         vec![
-            PhaseSpec::new("pregrasp", &[], true, false).with_symmetry(GoalSymmetry::Order(2)),
-            PhaseSpec::new("grasp", &[], false, true).with_symmetry(GoalSymmetry::Order(2)),
+            pregrasp,
+            grasp,
             PhaseSpec::new("lift", &["dollar_stack0"], false, true)
                 .with_symmetry(GoalSymmetry::None),
             PhaseSpec::new("place", &["dollar_stack0"], true, false)
@@ -99,8 +101,7 @@ impl Task for TakeMoneyOutSafe {
         for (i, name) in STACKS.iter().enumerate() {
             let yaw =
                 std::f64::consts::FRAC_PI_4 + rng.random_range(-std::f64::consts::PI / 10.0..=0.0);
-            let (s, c) = yaw.sin_cos();
-            let ex = (MONEY[0] * c.abs() + MONEY[1] * s.abs()) / 2.0;
+            let (ex, _) = money_extents(yaw);
             // The front-most point 1-2.6 cm (bottom shelf) or 3.5-5 cm (upper shelves, which
             // start 3 cm inside) behind the front face.
             let inside = if i == 0 {
@@ -110,10 +111,7 @@ impl Task for TakeMoneyOutSafe {
             };
             let x = -SAFE[0] / 2.0 + inside + ex;
             let y = rng.random_range(-LATERAL..=LATERAL);
-            objects.push(money_object(
-                name,
-                safe * planar(x, y, SHELF_TOPS[i] + MONEY[2] / 2.0 + 0.0005, yaw),
-            ));
+            objects.push(money_object_on(name, &safe, SHELF_TOPS[i], (x, y, yaw)));
         }
         Ok(SceneSpec {
             objects,
@@ -147,25 +145,17 @@ impl Task for TakeMoneyOutSafe {
         let place_heading = root_yaw
             + PLACE_HEADING
             + rng.random_range(-std::f64::consts::PI / 12.0..=std::f64::consts::PI / 12.0);
-        let bottom_in_tcp =
-            money.translation.vector.z - grasp.translation.vector.z - MONEY[2] / 2.0;
+        let bottom_in_tcp = held_bottom(&money, &grasp);
         let mut p = (root * nalgebra::Point3::new(px, py, 0.0)).coords;
         p.z = root.translation.vector.z + 0.004 - bottom_in_tcp;
         let place = tilted(p, place_heading);
+        // RLBench plans wp1 without collision checks; a straight line here can swing the
+        // wrist into the shelf above, so the expert plans it collision-checked (the open
+        // fingers do not touch the stack at the grasp pose).
+        let [pregrasp, grasp] = grasp_waypoints(grasp);
         Ok(vec![
-            Waypoint {
-                pose: back_off(&grasp, APPROACH),
-                gripper_open: true,
-                ignore_collisions: false,
-            },
-            // RLBench plans wp1 without collision checks; a straight line here can swing the
-            // wrist into the shelf above, so the expert plans it collision-checked (the open
-            // fingers do not touch the stack at the grasp pose).
-            Waypoint {
-                pose: grasp,
-                gripper_open: false,
-                ignore_collisions: false,
-            },
+            pregrasp,
+            grasp,
             Waypoint {
                 pose: pull,
                 gripper_open: false,

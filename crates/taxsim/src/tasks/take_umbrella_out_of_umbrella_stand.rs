@@ -17,6 +17,7 @@ use crate::scene::{cuboid, BodyKind, ObjectSpec, Part, Primitive, SceneSpec, TAB
 use crate::sensors::Volume;
 use crate::task::{
     nearest_symmetric_yaw, planar, sample_root, top_down_pick, SuccessProgress, Task, Waypoint,
+    ANY_YAW,
 };
 use crate::world::Sim;
 
@@ -110,13 +111,7 @@ impl Task for TakeUmbrellaOutOfUmbrellaStand {
     fn build_scene(&self, rng: &mut ChaCha8Rng) -> SimResult<SceneSpec> {
         // x in [0.16, 0.28], y within +-0.15: wp2, 0.48 m above the table, is out of reach
         // further out.
-        let root = Isometry3::translation(-0.03, 0.0, 0.0)
-            * sample_root(
-                rng,
-                0.06,
-                0.15,
-                (-std::f64::consts::PI, std::f64::consts::PI),
-            );
+        let root = Isometry3::translation(-0.03, 0.0, 0.0) * sample_root(rng, 0.06, 0.15, ANY_YAW);
         let stand_pose = root * planar(STAND_XY.0, STAND_XY.1, 0.0, 0.0);
         let stand = ObjectSpec::new(
             "stand",
