@@ -6,30 +6,14 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use planner::scenes::{mounted_panda, problem_suite, tabletop_scene};
-use planner::{
-    rrt_connect, AllowedContacts, IkOptions, PaddedValidity, PlanOptions, Planner, RrtOptions,
-    DEFAULT_PADDING,
+use planner::scenes::{
+    free_validity, mounted_panda, near_seeds, problem_suite, random_configs, tabletop_scene,
 };
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-
-fn random_qs(n: usize, seed: u64) -> Vec<[f64; 7]> {
-    let panda = mounted_panda();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    (0..n)
-        .map(|_| {
-            std::array::from_fn(|i| {
-                let (lo, hi) = panda.joint_limits()[i];
-                rng.random_range(lo..hi)
-            })
-        })
-        .collect()
-}
+use planner::{rrt_connect, AllowedContacts, IkOptions, PlanOptions, Planner, DEFAULT_PADDING};
 
 fn kinematics(c: &mut Criterion) {
     let panda = mounted_panda();
-    let qs = random_qs(1024, 1);
+    let qs = random_configs(&panda, 1024, 1);
     let mut g = c.benchmark_group("kinematics");
     g.throughput(Throughput::Elements(qs.len() as u64));
     g.bench_function("fk_tcp", |b| {
@@ -49,18 +33,7 @@ fn kinematics(c: &mut Criterion) {
     // IK from a seed 0.1 rad away per joint (the planner's typical Cartesian-line case)
     // and from the home configuration with restarts (the goal-set case).
     let targets: Vec<_> = qs.iter().take(256).map(|q| panda.fk_tcp(q)).collect();
-    let near: Vec<[f64; 7]> = qs
-        .iter()
-        .take(256)
-        .map(|q| {
-            let mut s = *q;
-            for (i, x) in s.iter_mut().enumerate() {
-                *x += if i % 2 == 0 { 0.1 } else { -0.1 };
-            }
-            panda.clamp(&mut s);
-            s
-        })
-        .collect();
+    let near = near_seeds(&panda, &qs[..256]);
     let opts = IkOptions::default();
     let (mut ok_near, mut ok_home) = (0, 0);
     for (t, s) in targets.iter().zip(&near) {
@@ -94,7 +67,7 @@ fn collision(c: &mut Criterion) {
     let planner = Planner::new(mounted_panda(), DEFAULT_PADDING).expect("planner");
     let world = tabletop_scene(14, 7);
     assert_eq!(world.len(), 20);
-    let qs = random_qs(1024, 2);
+    let qs = random_configs(planner.panda(), 1024, 2);
     let none = AllowedContacts::none();
     let cq = planner
         .nominal_collider()
@@ -162,35 +135,18 @@ fn rrt(c: &mut Criterion) {
         times[50],
         times[94]
     );
-    let none = AllowedContacts::none();
     let (lo, hi) = (
         *planner.panda().lower_limits(),
         *planner.panda().upper_limits(),
     );
-    let validity = || PaddedValidity {
-        padded: planner
-            .padded_collider()
-            .query(&world, &none, 0.04)
-            .expect("q"),
-        nominal: planner
-            .nominal_collider()
-            .query(&world, &none, 0.04)
-            .expect("q"),
-    };
     let mut g = c.benchmark_group("rrt_connect");
     g.sample_size(10);
     g.throughput(Throughput::Elements(problems.len() as u64));
     g.bench_function("solve_suite_100_problems", |b| {
         b.iter(|| {
             for (k, p) in problems.iter().enumerate() {
-                let v = validity();
-                let ro = RrtOptions {
-                    step: opts.rrt_step,
-                    resolution: opts.edge_resolution,
-                    max_iterations: opts.max_iterations,
-                    time_budget: opts.time_budget,
-                    seed: k as u64,
-                };
+                let v = free_validity(&planner, &world);
+                let ro = opts.rrt_options(k as u64);
                 let _ = black_box(rrt_connect(&v, &p.start, &[p.goal], &lo, &hi, &ro));
             }
         })

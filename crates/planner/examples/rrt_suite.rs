@@ -7,10 +7,10 @@
 //! are reported for RRT-Connect alone (comparable to OMPL's `solve`) and for the whole
 //! `plan_to_joints` pipeline (RRT + shortcutting + time parameterization).
 
-use planner::scenes::{mounted_panda, problem_suite, tabletop_scene};
-use planner::{
-    rrt_connect, AllowedContacts, PaddedValidity, PlanOptions, Planner, RrtOptions, DEFAULT_PADDING,
+use planner::scenes::{
+    free_validity, mounted_panda, near_seeds, problem_suite, random_configs, tabletop_scene,
 };
+use planner::{rrt_connect, AllowedContacts, PlanOptions, Planner, DEFAULT_PADDING};
 
 fn thread_cpu_ms() -> f64 {
     let mut ts = libc::timespec {
@@ -30,17 +30,8 @@ fn stats(mut v: Vec<f64>) -> (f64, f64, f64) {
 
 /// FK, IK and collision-check throughput (per second of thread CPU time).
 fn throughput(planner: &Planner, world: &planner::CollisionWorld) {
-    use rand::{Rng, SeedableRng};
     let panda = planner.panda();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-    let qs: Vec<[f64; 7]> = (0..4096)
-        .map(|_| {
-            std::array::from_fn(|i| {
-                let (lo, hi) = panda.joint_limits()[i];
-                rng.random_range(lo..hi)
-            })
-        })
-        .collect();
+    let qs = random_configs(panda, 4096, 3);
     let rate = |n: usize, ms: f64| n as f64 / (ms * 1e-3);
     let t0 = thread_cpu_ms();
     let mut acc = 0.0;
@@ -59,18 +50,7 @@ fn throughput(planner: &Planner, world: &planner::CollisionWorld) {
     let fk_all = rate(50 * qs.len(), thread_cpu_ms() - t0);
     let opts = planner::IkOptions::default();
     let targets: Vec<_> = qs.iter().take(1000).map(|q| panda.fk_tcp(q)).collect();
-    let near: Vec<[f64; 7]> = qs
-        .iter()
-        .take(1000)
-        .map(|q| {
-            let mut s = *q;
-            for (i, x) in s.iter_mut().enumerate() {
-                *x += if i % 2 == 0 { 0.1 } else { -0.1 };
-            }
-            panda.clamp(&mut s);
-            s
-        })
-        .collect();
+    let near = near_seeds(panda, &qs[..1000]);
     let t0 = thread_cpu_ms();
     let ok_near = targets
         .iter()
@@ -137,10 +117,6 @@ fn main() {
         try_straight_line: false,
         ..PlanOptions::default()
     };
-    let args: Vec<f64> = std::env::args()
-        .skip(1)
-        .filter_map(|a| a.parse().ok())
-        .collect();
     if let [si, res, step, ..] = args[..] {
         opts.shortcut_iterations = si as usize;
         opts.edge_resolution = res;
@@ -155,23 +131,8 @@ fn main() {
     let (mut rrt_ok, mut ok, mut bad, mut checks, mut wps) = (0, 0, 0, 0u64, 0);
     let (mut len, mut dur) = (0.0, 0.0);
     for (k, p) in problems.iter().enumerate() {
-        let v = PaddedValidity {
-            padded: planner
-                .padded_collider()
-                .query(&world, &none, 0.04)
-                .expect("q"),
-            nominal: planner
-                .nominal_collider()
-                .query(&world, &none, 0.04)
-                .expect("q"),
-        };
-        let ro = RrtOptions {
-            step: opts.rrt_step,
-            resolution: opts.edge_resolution,
-            max_iterations: opts.max_iterations,
-            time_budget: opts.time_budget,
-            seed: k as u64,
-        };
+        let v = free_validity(&planner, &world);
+        let ro = opts.rrt_options(k as u64);
         let t0 = thread_cpu_ms();
         let (r, _) = rrt_connect(&v, &p.start, &[p.goal], &lo, &hi, &ro);
         rrt_t.push(thread_cpu_ms() - t0);

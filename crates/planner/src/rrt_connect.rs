@@ -237,22 +237,18 @@ mod tests {
             seed: 3,
             ..RrtOptions::default()
         };
-        let (r1, _) = rrt_connect(
-            &cq,
-            &start,
-            &[goal],
-            panda.lower_limits(),
-            panda.upper_limits(),
-            &o,
-        );
-        let (r2, _) = rrt_connect(
-            &cq,
-            &start,
-            &[goal],
-            panda.lower_limits(),
-            panda.upper_limits(),
-            &o,
-        );
+        let solve = || {
+            rrt_connect(
+                &cq,
+                &start,
+                &[goal],
+                panda.lower_limits(),
+                panda.upper_limits(),
+                &o,
+            )
+            .0
+        };
+        let (r1, r2) = (solve(), solve());
         let p1 = r1.expect("path");
         assert_eq!(p1, r2.expect("path"));
         assert_eq!(p1[0], start);

@@ -12,6 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::collision::{AllowedContacts, CollisionWorld, Shape};
 use crate::request::Planner;
 use crate::robot::{JointVector, Panda, DOF};
+use crate::validity::PaddedValidity;
 
 /// Translation-only pose, shorthand when building scenes.
 pub fn at(x: f64, y: f64, z: f64) -> Isometry3<f64> {
@@ -160,4 +161,48 @@ pub fn problem_suite(
         }
     }
     out
+}
+
+/// `n` configurations drawn uniformly within the joint limits from `seed`.
+pub fn random_configs(panda: &Panda, n: usize, seed: u64) -> Vec<JointVector> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            std::array::from_fn(|i| {
+                let (lo, hi) = panda.joint_limits()[i];
+                rng.random_range(lo..hi)
+            })
+        })
+        .collect()
+}
+
+/// IK seeds 0.1 rad away from each of `qs` per joint (alternating sign, clamped to the
+/// limits): the planner's typical Cartesian-line case.
+pub fn near_seeds(panda: &Panda, qs: &[JointVector]) -> Vec<JointVector> {
+    qs.iter()
+        .map(|q| {
+            let mut s = *q;
+            for (i, x) in s.iter_mut().enumerate() {
+                *x += if i % 2 == 0 { 0.1 } else { -0.1 };
+            }
+            panda.clamp(&mut s);
+            s
+        })
+        .collect()
+}
+
+/// The padded and nominal validity of `planner` in `world` with no allowed contacts.
+pub fn free_validity<'a>(planner: &'a Planner, world: &'a CollisionWorld) -> PaddedValidity<'a> {
+    // Querying with no rules cannot fail on names.
+    let none = AllowedContacts::none();
+    PaddedValidity {
+        padded: planner
+            .padded_collider()
+            .query(world, &none, 0.04)
+            .expect("query without rules"),
+        nominal: planner
+            .nominal_collider()
+            .query(world, &none, 0.04)
+            .expect("query without rules"),
+    }
 }

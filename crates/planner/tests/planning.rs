@@ -24,6 +24,18 @@ fn table_only() -> CollisionWorld {
 }
 
 /// A reachable goal in front of the robot with the gripper pointing down.
+/// Adds an obstacle centred at `centre` (axis-aligned).
+fn add_at(
+    world: &mut CollisionWorld,
+    name: &str,
+    shape: Shape,
+    centre: impl Into<Translation3<f64>>,
+) {
+    world
+        .add_obstacle(name, &shape, centre.into().into())
+        .expect("a new obstacle name");
+}
+
 const GOAL_Q: [f64; 7] = [0.3, 0.4, 0.0, -1.8, 0.0, 2.2, 0.8];
 
 fn check_trajectory(p: &Planner, r: &PlanResult, o: &PlanOptions, start: &[f64; 7]) {
@@ -151,13 +163,7 @@ fn ignore_collisions_follows_a_cartesian_line_through_obstacles() {
         a.rotation,
     );
     let mid = a.translation.vector.lerp(&goal.translation.vector, 0.5);
-    world
-        .add_obstacle(
-            "wall",
-            &Shape::cuboid(0.4, 0.02, 0.4),
-            Isometry3::translation(mid.x, mid.y, mid.z),
-        )
-        .expect("wall");
+    add_at(&mut world, "wall", Shape::cuboid(0.4, 0.02, 0.4), mid);
     let blocked = p
         .plan_to_pose(
             &start,
@@ -230,13 +236,7 @@ fn other_failure_reasons() {
     };
     // Goal inside a box.
     let g = goal.translation.vector;
-    world
-        .add_obstacle(
-            "crate",
-            &Shape::cuboid(0.3, 0.3, 0.3),
-            Isometry3::translation(g.x, g.y, g.z),
-        )
-        .expect("add");
+    add_at(&mut world, "crate", Shape::cuboid(0.3, 0.3, 0.3), g);
     let r = p.plan_to_pose(&home, &goal, &world, &o).expect("input");
     assert_eq!(r.failure, Some(PlanFailure::GoalInCollision));
     let r = p
@@ -252,13 +252,7 @@ fn other_failure_reasons() {
     let hand = p.panda().fk_all(&home, 0.04)[PandaFrame::Link5 as usize]
         .translation
         .vector;
-    world
-        .add_obstacle(
-            "bar",
-            &Shape::Sphere { radius: 0.05 },
-            Isometry3::translation(hand.x, hand.y, hand.z),
-        )
-        .expect("add");
+    add_at(&mut world, "bar", Shape::Sphere { radius: 0.05 }, hand);
     let r = p.plan_to_pose(&home, &goal, &world, &o).expect("input");
     assert_eq!(r.failure, Some(PlanFailure::StartInCollision));
     let relaxed = PlanOptions {
@@ -318,13 +312,7 @@ fn allowed_contacts_let_the_gripper_close_on_an_object() {
     let mut world = table_only();
     let goal = p.panda().fk_tcp(&GOAL_Q);
     let g = goal.translation.vector;
-    world
-        .add_obstacle(
-            "ball",
-            &Shape::Sphere { radius: 0.05 },
-            Isometry3::translation(g.x, g.y, g.z),
-        )
-        .expect("add");
+    add_at(&mut world, "ball", Shape::Sphere { radius: 0.05 }, g);
     let o = PlanOptions {
         max_perturbation_tries: 0,
         ..PlanOptions::default()
@@ -352,13 +340,7 @@ fn perturbation_heuristic_moves_the_goal_off_a_small_obstacle() {
     // finger pose depends only on the TCP pose.
     let finger = p.panda().fk_all(&GOAL_Q, 0.04)[PandaFrame::LeftFinger as usize];
     let c = finger * nalgebra::Point3::new(0.0, 0.0105, 0.03);
-    world
-        .add_obstacle(
-            "pebble",
-            &Shape::Sphere { radius: 0.005 },
-            Isometry3::translation(c.x, c.y, c.z),
-        )
-        .expect("add");
+    add_at(&mut world, "pebble", Shape::Sphere { radius: 0.005 }, c);
     let home = p.panda().home();
     let off = PlanOptions {
         max_perturbation_tries: 0,

@@ -18,7 +18,7 @@ use crate::error::{PlanFailure, PlannerError};
 use crate::ik::{validate_pose, validate_q};
 use crate::motion_planner::MotionPlanner;
 use crate::robot::{JointVector, Panda};
-use crate::rrt_connect::{RrtConnect, RrtOptions};
+use crate::rrt_connect::RrtConnect;
 use crate::smooth::{shortcut, time_parameterize_with_corners, Trajectory};
 use crate::state_space::JointSpace;
 use crate::validity::{MotionValidity, PaddedValidity, StateValidity};
@@ -210,13 +210,7 @@ impl Planner {
         seed: u64,
     ) -> (Result<Vec<JointVector>, PlanFailure>, usize) {
         let rrt = RrtConnect {
-            options: RrtOptions {
-                step: o.rrt_step,
-                resolution: o.edge_resolution,
-                max_iterations: o.max_iterations,
-                time_budget: o.time_budget,
-                seed,
-            },
+            options: o.rrt_options(seed),
         };
         let (r, st) = rrt.solve(v, &JointSpace::of(&self.panda), start, goals);
         let r = r.map(|raw| {

@@ -8,6 +8,7 @@ use crate::collision::AllowedContacts;
 use crate::error::PlannerError;
 use crate::ik::IkOptions;
 use crate::robot::FINGER_OPEN;
+use crate::rrt_connect::RrtOptions;
 
 /// Default inflation of the robot's shapes while planning (m). Paths are validated at
 /// `edge_resolution` against the padded robot so that the unpadded robot is also free
@@ -116,6 +117,19 @@ impl Default for PlanOptions {
             stop_angle: crate::smooth::CORNER_ANGLE,
             workspace: None,
             ik: IkOptions::default(),
+        }
+    }
+}
+
+impl PlanOptions {
+    /// RRT-Connect's share of these options, with its own `seed`.
+    pub fn rrt_options(&self, seed: u64) -> RrtOptions {
+        RrtOptions {
+            step: self.rrt_step,
+            resolution: self.edge_resolution,
+            max_iterations: self.max_iterations,
+            time_budget: self.time_budget,
+            seed,
         }
     }
 }
