@@ -4,7 +4,7 @@ use taxpose_core::episode_log::{
     read_episode, read_episode_bytes, summarize, summarize_bytes, synthetic_episode, write_episode,
     write_episode_bytes, ObservationFrames, WriteOptions,
 };
-use taxpose_core::{keyframe_samples, ActionPlacement, CoreError, Event, KeyframeParams};
+use taxpose_core::{keyframe_samples, ActionPlacement, CoreError, KeyframeParams};
 
 fn bytes_of(seed: u64) -> Vec<u8> {
     write_episode_bytes(&synthetic_episode(seed), &WriteOptions::default()).unwrap()
@@ -68,15 +68,7 @@ fn file_round_trip_and_training_samples() {
     let back = read_episode(&path).unwrap();
     assert_eq!(back, ep);
     let kf = back.keyframes(&KeyframeParams::default()).unwrap();
-    let from_events: Vec<usize> = back
-        .events
-        .iter()
-        .filter_map(|e| match e {
-            Event::Keyframe { frame } => Some(*frame),
-            _ => None,
-        })
-        .collect();
-    assert_eq!(kf, from_events);
+    assert_eq!(Some(kf.clone()), back.recorded_keyframes());
     let a = keyframe_samples(&ep, &kf, ActionPlacement::Observed).unwrap();
     let b = keyframe_samples(&back, &kf, ActionPlacement::Observed).unwrap();
     assert_eq!(a, b);
