@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from numpy_core_ops import procrustes as numpy_procrustes  # benchmarks/, on pytest's pythonpath
 
 import pytax
 
@@ -12,18 +13,6 @@ def random_rotation(rng):
     if np.linalg.det(q) < 0:
         q[:, 0] *= -1
     return q
-
-
-def numpy_procrustes(src, dst, w):
-    w = w / w.sum()
-    cs, cd = w @ src, w @ dst
-    h = (src - cs).T @ ((dst - cd) * w[:, None])
-    u, _, vt = np.linalg.svd(h)
-    d = np.sign(np.linalg.det(vt.T @ u.T))
-    r = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
-    t = np.eye(4)
-    t[:3, :3], t[:3, 3] = r, cd - r @ cs
-    return t
 
 
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])

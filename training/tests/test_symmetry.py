@@ -6,6 +6,7 @@ import csv
 import numpy as np
 import pytest
 import torch
+from _fake_demos import placeholder_demos
 from _taxpose_tiny import tiny_config
 
 from taxpolicy.config import DataConfig
@@ -177,10 +178,7 @@ def _with_symmetry(samples, symmetries):
 
 
 def test_cache_carries_symmetry(tmp_path):
-    demos = tmp_path / "demos"
-    demos.mkdir()
-    for i in range(2):
-        (demos / f"ep{i}.mcap").write_bytes(b"x")
+    demos = placeholder_demos(tmp_path, 2)
 
     def reader(path):
         return _with_symmetry(synthetic_samples(1, seed=1), [2, SYMMETRY_CONTINUOUS])

@@ -3,6 +3,7 @@ import os
 import numpy as np
 import pytest
 import torch
+from _fake_demos import placeholder_demos
 
 from taxpolicy.config import DataConfig
 from taxpolicy.data import (
@@ -42,10 +43,7 @@ def test_preprocess_shapes():
 
 
 def test_cache_hit_on_second_load(tmp_path):
-    demos = tmp_path / "demos"
-    demos.mkdir()
-    for i in range(2):
-        (demos / f"ep{i}.mcap").write_bytes(b"x" * (i + 1))
+    demos = placeholder_demos(tmp_path, 2)
     calls = []
 
     def reader(path):
@@ -68,10 +66,7 @@ def test_cache_hit_on_second_load(tmp_path):
 
 
 def test_demos_without_phase_labels_are_left_out(tmp_path):
-    demos = tmp_path / "demos"
-    demos.mkdir()
-    for i in range(3):
-        (demos / f"ep{i}.mcap").write_bytes(b"x")
+    demos = placeholder_demos(tmp_path, 3)
 
     def reader(path):
         if path.name == "ep1.mcap":
