@@ -15,7 +15,7 @@ use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use super::safe::{
     back_off, corner_grasp, grasp_waypoints, held_bottom, money_extents, money_object_on,
-    safe_objects, tilted, BACK_WALL, CORNER_DEPTH, SAFE, SHELF_TOPS,
+    safe_objects, stack_phase, tilted, BACK_WALL, CORNER_DEPTH, SAFE, SHELF_TOPS,
 };
 use crate::error::SimResult;
 use crate::scene::SceneSpec;
@@ -49,18 +49,15 @@ impl Task for PutMoneyInSafe {
     }
 
     fn phases(&self) -> Vec<PhaseSpec> {
-        // The tilted hand's half turn at the corner (the fingers stay horizontal). Held by a
-        // corner, the stack hangs off the tilted TCP axis: a turn would tip it up.
+        // The tilted hand's half turn at the corner (the fingers stay horizontal); none once
+        // the stack is held (`stack_phase`).
         let [pregrasp, grasp] = grasp_phases(GoalSymmetry::Order(2), false);
         vec![
             pregrasp,
             grasp,
-            PhaseSpec::new("lift", &["dollar_stack"], false, true)
-                .with_symmetry(GoalSymmetry::None),
-            PhaseSpec::new("preplace", &["dollar_stack"], false, false)
-                .with_symmetry(GoalSymmetry::None),
-            PhaseSpec::new("place", &["dollar_stack"], true, false)
-                .with_symmetry(GoalSymmetry::None),
+            stack_phase("lift", "dollar_stack", false, true),
+            stack_phase("preplace", "dollar_stack", false, false),
+            stack_phase("place", "dollar_stack", true, false),
         ]
     }
 

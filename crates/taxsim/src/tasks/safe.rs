@@ -18,6 +18,8 @@
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
+use taxpose_core::{GoalSymmetry, PhaseSpec};
+
 use crate::scene::{cuboid, BodyKind, ObjectSpec, Part};
 use crate::task::{nearest_symmetric_yaw, planar, Waypoint};
 
@@ -188,4 +190,16 @@ pub(crate) fn grasp_waypoints(grasp: Isometry3<f64>) -> [Waypoint; 2] {
             ignore_collisions: false,
         },
     ]
+}
+
+/// A phase that moves the held `stack`. Held by a corner, the stack hangs off the tilted TCP
+/// axis, so a turn about it would swing the stack: the goal has no symmetry.
+pub(crate) fn stack_phase(
+    name: &str,
+    stack: &str,
+    gripper_open: bool,
+    ignore_collisions: bool,
+) -> PhaseSpec {
+    PhaseSpec::new(name, &[stack], gripper_open, ignore_collisions)
+        .with_symmetry(GoalSymmetry::None)
 }

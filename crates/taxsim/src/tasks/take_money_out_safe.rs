@@ -27,7 +27,7 @@ use taxpose_core::{GoalSymmetry, PhaseSpec};
 
 use super::safe::{
     corner_grasp, grasp_waypoints, held_bottom, money_extents, money_object_on, safe_objects,
-    tilted, SAFE, SHELF_TOPS,
+    stack_phase, tilted, SAFE, SHELF_TOPS,
 };
 use crate::error::SimResult;
 use crate::scene::SceneSpec;
@@ -86,10 +86,8 @@ impl Task for TakeMoneyOutSafe {
         vec![
             pregrasp,
             grasp,
-            PhaseSpec::new("lift", &["dollar_stack0"], false, true)
-                .with_symmetry(GoalSymmetry::None),
-            PhaseSpec::new("place", &["dollar_stack0"], true, false)
-                .with_symmetry(GoalSymmetry::None),
+            stack_phase("lift", "dollar_stack0", false, true),
+            stack_phase("place", "dollar_stack0", true, false),
         ]
     }
 
