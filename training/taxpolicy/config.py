@@ -116,18 +116,17 @@ class Config:
 
     def validate(self) -> Config:
         m, t = self.model, self.train
-        if m.arch not in ARCHS:
-            raise ValueError(f"model.arch must be one of {ARCHS}, got {m.arch!r}")
-        if m.edge_mode not in EDGE_MODES:
-            raise ValueError(f"model.edge_mode must be one of {EDGE_MODES}, got {m.edge_mode!r}")
-        if m.dgcnn_layout not in DGCNN_LAYOUTS:
-            raise ValueError(f"model.dgcnn_layout must be one of {DGCNN_LAYOUTS}, got {m.dgcnn_layout!r}")
-        if m.layer_norm not in LAYER_NORMS:
-            raise ValueError(f"model.layer_norm must be one of {LAYER_NORMS}, got {m.layer_norm!r}")
-        if t.augmentation not in AUGMENTATIONS:
-            raise ValueError(f"train.augmentation must be one of {AUGMENTATIONS}, got {t.augmentation!r}")
-        if t.schedule not in SCHEDULES:
-            raise ValueError(f"train.schedule must be one of {SCHEDULES}, got {t.schedule!r}")
+        choices = (
+            ("model.arch", m.arch, ARCHS),
+            ("model.edge_mode", m.edge_mode, EDGE_MODES),
+            ("model.dgcnn_layout", m.dgcnn_layout, DGCNN_LAYOUTS),
+            ("model.layer_norm", m.layer_norm, LAYER_NORMS),
+            ("train.augmentation", t.augmentation, AUGMENTATIONS),
+            ("train.schedule", t.schedule, SCHEDULES),
+        )
+        for name, value, allowed in choices:
+            if value not in allowed:
+                raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
         if m.emb_dims % m.n_heads:
             raise ValueError("model.emb_dims must be divisible by model.n_heads")
         if m.n_phases < 1 or m.k < 1 or m.n_points < 1:

@@ -392,9 +392,12 @@ def _cmd(args: argparse.Namespace) -> int:
         f"{timing['predict_ms_per_step']:.1f} ms prediction per step -> {args.out}"
     )
     if timing["rss_mb"]:
-        print("  resident set (MiB) per episodes done: " + ", ".join(
-            f"{r['episodes']}: {r['main_mb'] + r.get('workers_mb', 0.0):.0f}" for r in timing["rss_mb"]
-        ))
+        print(
+            "  resident set (MiB) per episodes done: "
+            + ", ".join(
+                f"{r['episodes']}: {r['main_mb'] + r.get('workers_mb', 0.0):.0f}" for r in timing["rss_mb"]
+            )
+        )
     if args.log_dir:
         print(f"  rollout logs in {args.log_dir}: taxsim info / taxsim replay FILE, or open in Foxglove")
     return 0

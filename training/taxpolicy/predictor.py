@@ -43,29 +43,22 @@ class CloudPredictor:
         tcp_pose: Any = None,
         action_labels: Any = None,
         anchor_labels: Any = None,
+        next_tcp: bool = False,
     ) -> np.ndarray:
-        """T_hat (4, 4) float64. ``tcp_pose``, the current TCP pose, is needed for the baseline only."""
-        tcp = self._tcp(tcp_pose) if self.is_baseline else None
+        """T_hat (4, 4) float64, or with ``next_tcp`` the next TCP pose. ``tcp_pose``, the current TCP
+        pose, is needed for the form the model does not predict itself (T_hat for the baseline, the
+        next TCP pose for TAX-Pose)."""
+        convert = self.is_baseline != next_tcp
+        tcp = self._tcp(tcp_pose) if convert else None
         labels = (action_labels, anchor_labels)
         out = self._forward(action_points, anchor_points, phase_index, action_rgb, anchor_rgb, labels)
-        return out if tcp is None else out @ np.linalg.inv(tcp)
+        if tcp is None:
+            return out
+        return out @ tcp if next_tcp else out @ np.linalg.inv(tcp)
 
-    def predict_tcp(
-        self,
-        action_points: Any,
-        anchor_points: Any,
-        phase_index: int,
-        action_rgb: Any = None,
-        anchor_rgb: Any = None,
-        tcp_pose: Any = None,
-        action_labels: Any = None,
-        anchor_labels: Any = None,
-    ) -> np.ndarray:
-        """The next TCP pose (4, 4) float64. ``tcp_pose`` is needed for TAX-Pose only."""
-        tcp = None if self.is_baseline else self._tcp(tcp_pose)
-        labels = (action_labels, anchor_labels)
-        out = self._forward(action_points, anchor_points, phase_index, action_rgb, anchor_rgb, labels)
-        return out if tcp is None else out @ tcp
+    def predict_tcp(self, *args: Any, **kwargs: Any) -> np.ndarray:
+        """The next TCP pose (4, 4) float64: ``predict(..., next_tcp=True)``."""
+        return self.predict(*args, next_tcp=True, **kwargs)
 
     def _tcp(self, tcp_pose: Any) -> np.ndarray:
         if tcp_pose is None:

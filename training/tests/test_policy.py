@@ -61,7 +61,7 @@ def test_split_errors_are_value_errors(episode):
         pytax.split_action_anchor(labels, no_gripper, 0, [])
     with pytest.raises(ValueError, match="unknown label kind"):
         pytax.split_action_anchor(labels, [{**episode.labels[0], "kind": "arm"}], 0, [])
-    with pytest.raises(ValueError, match="needs \"kind\""):
+    with pytest.raises(ValueError, match='needs "kind"'):
         pytax.split_action_anchor(labels, [{"id": 0, "name": "x"}], 0, [])
     with pytest.raises(ValueError, match="no label named"):
         pytax.split_action_anchor(labels, episode.labels, 0, ["no_such_body"])
