@@ -18,7 +18,8 @@ Two presets:
   ``use_rgb`` a training step takes about half the time of the preset before (1 thread,
   benchmarks/train_speed.py); the two transformers are now about 2/3 of it. With ``use_rgb`` the
   colour also enters the DGCNN edges (``rgb_edges``, early fusion: it costs no measurable time), and
-  training runs 1500 steps without augmentation (see ``cpu_config``).
+  training runs 1500 steps without augmentation, each label down-sampled to its own share of the
+  points (see ``cpu_config``).
 
 ``ModelConfig``'s defaults are the ``cpu`` sizes, but the kernel/layout fields (``dgcnn_layout``,
 ``layer_norm``, ``fused_attention``, ``rgb_edges``) default to the behaviour from before they existed, so
@@ -177,12 +178,17 @@ class Config:
 def cpu_config() -> Config:
     """The fast CPU configuration: training-spike-notes.md config (d) with the issue-14 encoder,
     transformer kernels and RGB fusion width."""
-    model = ModelConfig(dgcnn_layout="edgeconv", layer_norm="native", fused_attention=True, rgb_edges=True)
+    model = ModelConfig(
+        dgcnn_layout="edgeconv", layer_norm="native", fused_attention=True, rgb_edges=True, label_budget=True
+    )
     # No augmentation: at this budget the independent 2-pi yaw + 0.5 m augmentation was the largest
     # single cause of error (learning-diagnosis.md), and on pick_and_lift rollouts (400 steps, 40
     # episodes) no augmentation gave 72.5% against 50.0% for the small 'drift' augmentation.
     train = TrainConfig(steps=1500, augmentation="none")
-    return Config(name="cpu", model=model, train=train).validate()
+    # Each label its own share of the points: put_knife_on_chopping_board went from 68% to 85%
+    # (100 episodes, 1500 steps, same demos), its grasp no longer missing the 16 mm knife handle.
+    data = DataConfig(label_budget=True)
+    return Config(name="cpu", model=model, data=data, train=train).validate()
 
 
 def paper_config() -> Config:

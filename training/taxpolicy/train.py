@@ -381,7 +381,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--trans-max", type=float, default=None, help="augmentation translation bound (m)")
     p.add_argument("--rgb", action="store_true", help="late RGB fusion")
     p.add_argument(
-        "--label-budget", action="store_true", help="down-sample each scene label to its own share of points"
+        "--label-budget",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="down-sample each scene label to its own share of points (default: the preset's; cpu on)",
     )
     p.add_argument("--cache-dir", default=None, help="sample cache (default DEMOS/.cache)")
     p.add_argument("--resume", action="store_true", help="continue from RUN_DIR/checkpoint.pt")
@@ -406,8 +409,8 @@ def _cmd(args: argparse.Namespace) -> int:
         config.train.translation_max = args.trans_max
     if args.rgb:
         config.model.use_rgb = True
-    if args.label_budget:
-        config.model.label_budget = config.data.label_budget = True
+    if args.label_budget is not None:
+        config.model.label_budget = config.data.label_budget = args.label_budget
     if args.device.startswith("cuda") and not torch.cuda.is_available():
         raise RuntimeError("--device cuda requested but CUDA is not available")
     arrays, hit = load_demos(args.demos, config.data, args.cache_dir)
