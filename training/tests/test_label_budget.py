@@ -59,11 +59,12 @@ def test_bad_labels_raise() -> None:
 
 def test_config_must_agree() -> None:
     cfg = cpu_config()
-    cfg.data.label_budget = True
+    assert cfg.data.label_budget and cfg.model.label_budget  # the preset's choice
+    cfg.data.label_budget = False
     with pytest.raises(ValueError, match="label_budget"):
         cfg.validate()
-    cfg.model.label_budget = True
-    assert Config.from_json(cfg.to_json()).model.label_budget
+    cfg.model.label_budget = False
+    assert not Config.from_json(cfg.to_json()).model.label_budget
 
 
 def test_preprocess_uses_the_budget_only_when_on() -> None:
@@ -82,7 +83,7 @@ def test_preprocess_uses_the_budget_only_when_on() -> None:
         "T_next": eye,
     }
     on, off = cpu_config(), cpu_config()
-    on.data.label_budget = on.model.label_budget = True
+    off.data.label_budget = off.model.label_budget = False
     a_on = preprocess_samples([sample], on.data)
     a_off = preprocess_samples([sample], off.data)
     assert (a_on["anchor_labels"][0] == 2).sum() == 10
