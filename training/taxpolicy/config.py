@@ -68,7 +68,7 @@ class ModelConfig:
     layer_norm: str = "dcp"  # "dcp": (x - mean) / (std + eps) (authors); "native": torch's F.layer_norm
     fused_attention: bool = False  # scaled_dot_product_attention where the probabilities are unused
     rgb_edges: bool = False  # with use_rgb: early fusion, DGCNN edges built from [xyz, rgb]
-    label_budget: bool = False  # each label down-sampled to its own share (data.label_budgets)
+    label_budget: bool = False  # each label down-sampled to its own share (clouds.label_budgets)
 
 
 @dataclass

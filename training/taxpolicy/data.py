@@ -6,10 +6,8 @@ A *sample dict* is what ``pytax.keyframe_samples(episode)`` returns per phase: `
 ``symmetry``, the goal's rotational symmetry about the TCP's own z axis (1 none, n >= 2 n-fold,
 ``SYMMETRY_CONTINUOUS`` = -1 any yaw; missing means 1).
 
-Down-sampling follows the authors (taxpose-facts.md 3.2): FPS to 2N, radius outlier removal (radius
-0.1 m, at least one neighbour), FPS to N; a cloud with fewer than N points left is padded by random
-resampling with replacement. Every step is seeded per sample (``pytax.downsample``). The points'
-segmentation labels stay with them, for a per-label point budget.
+Each cloud is down-sampled by ``taxpolicy.clouds`` (seeded per sample); the points' segmentation
+labels stay with them.
 
 Augmentation (taxpose-facts.md 1.11) draws an independent rigid T0 for the action cloud and T1 for the
 anchor cloud (rotations are about each cloud's centroid so it stays in the workspace). The target then
@@ -36,6 +34,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from taxpolicy.clouds import cloud_indices, rgb01
 from taxpolicy.config import AUGMENTATIONS, DataConfig
 
 ARRAY_KEYS = (
@@ -54,106 +53,6 @@ CACHE_VERSION = 3
 SYMMETRY_CONTINUOUS = -1
 
 
-# ----------------------------------------------------------------------------- down-sampling
-
-
-def downsample_indices(
-    points: np.ndarray, n: int, seed: int = 0, radius: float = 0.1, min_neighbors: int = 1
-) -> np.ndarray:
-    """Indices (n,) of the two-stage FPS with outlier removal, padded with seeded repeats
-    (``pytax.downsample``)."""
-    import pytax
-
-    return np.asarray(pytax.downsample(points, n, seed, radius, min_neighbors), dtype=np.int64)
-
-
-def _rgb01(rgb: Any, n: int) -> np.ndarray:
-    if rgb is None:
-        return np.zeros((n, 3), np.float32)
-    rgb = np.asarray(rgb)
-    if rgb.dtype == np.uint8:
-        return rgb.astype(np.float32) / 255.0
-    return rgb.astype(np.float32)
-
-
-def label_budgets(labels: np.ndarray, n: int) -> dict[int, int]:
-    """Points per label, summing to ``min(n, len(labels))``: every label gets an equal share, and a
-    label with fewer points than its share keeps all of them, the rest being shared again among the
-    others (water-filling). Farthest-point sampling spends points by extent, so next to the hand (a
-    third of a gripper-phase anchor's pixels) a target block kept 14-20 of 256 points and a finger
-    4-5; with shares each keeps a fixed part of the cloud."""
-    ids, counts = np.unique(np.asarray(labels), return_counts=True)
-    budget = dict.fromkeys(ids.tolist(), 0)
-    left, still = min(n, int(counts.sum())), list(zip(ids.tolist(), counts.tolist(), strict=True))
-    while left > 0 and still:
-        share, next_round = max(1, left // len(still)), []
-        for label, count in still:
-            take = min(count - budget[label], share, left)
-            budget[label] += take
-            left -= take
-            if budget[label] < count:
-                next_round.append((label, count))
-        still = next_round
-    return budget
-
-
-def _labelled_indices(
-    points: np.ndarray, labels: np.ndarray, n: int, seed: int, radius: float, min_neighbors: int
-) -> np.ndarray:
-    """The two-stage down-sampling run per label on its ``label_budgets`` share, padded to n by
-    seeded repeats when the labels' points (after outlier removal) fall short."""
-    parts = []
-    for label, count in label_budgets(labels, n).items():
-        if count:
-            members = np.flatnonzero(labels == label)
-            sub = downsample_indices(points[members], count, seed, radius, min_neighbors)
-            # A label kept whole is not padded inside itself: the padding is spread over all.
-            parts.append(members[np.unique(sub)] if count == len(members) else members[sub])
-    idx = np.concatenate(parts)
-    if len(idx) < n:
-        idx = np.concatenate([idx, np.random.default_rng(seed).choice(idx, n - len(idx))])
-    return idx
-
-
-def _cloud_indices(
-    points: np.ndarray,
-    n: int,
-    seed: int,
-    radius: float,
-    min_neighbors: int,
-    labels: np.ndarray | None = None,
-) -> np.ndarray | slice:
-    """``downsample_indices`` (per label with ``labels``), except that a cloud of exactly n points is
-    used as is."""
-    if len(points) == n:
-        return slice(None)
-    if labels is None:
-        return downsample_indices(points, n, seed, radius, min_neighbors)
-    if len(labels) != len(points):
-        raise ValueError(f"{len(labels)} labels for {len(points)} points")
-    if len(points) == 0:
-        raise ValueError("cannot down-sample an empty cloud")
-    return _labelled_indices(points, labels, n, seed, radius, min_neighbors)
-
-
-def prepare_cloud(
-    points: Any,
-    rgb: Any,
-    n: int,
-    seed: int = 0,
-    radius: float = 0.1,
-    min_neighbors: int = 1,
-    labels: Any = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """A raw (M, 3) cloud (+ optional RGB) -> (n, 3) float32 points and (n, 3) float32 RGB in [0, 1].
-    With ``labels`` (M,) each label is down-sampled to its ``label_budgets`` share. A cloud that
-    already has exactly n points is used as is."""
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    lab = None if labels is None else np.asarray(labels).reshape(-1)
-    idx = _cloud_indices(pts, n, seed, radius, min_neighbors, lab)
-    return pts[idx].astype(np.float32), _rgb01(rgb, len(pts))[idx].astype(np.float32)
-
-
 def preprocess_samples(samples: Sequence[dict[str, Any]], cfg: DataConfig) -> dict[str, np.ndarray]:
     """Sample dicts -> stacked arrays: points/rgb (S, N, 3) float32, ``action_labels`` and
     ``anchor_labels`` (S, N) int32 (the points' segmentation labels, -1 where a sample has none),
@@ -169,7 +68,7 @@ def preprocess_samples(samples: Sequence[dict[str, Any]], cfg: DataConfig) -> di
             pts = np.asarray(s[f"{side}_points"], dtype=np.float64).reshape(-1, 3)
             labels = s.get(f"{side}_labels")
             labels = np.full(len(pts), -1, np.int32) if labels is None else np.asarray(labels, np.int32)
-            idx = _cloud_indices(
+            idx = cloud_indices(
                 pts,
                 cfg.n_points,
                 seed,
@@ -178,7 +77,7 @@ def preprocess_samples(samples: Sequence[dict[str, Any]], cfg: DataConfig) -> di
                 labels if cfg.label_budget else None,
             )
             out[f"{side}_points"].append(pts[idx].astype(np.float32))
-            out[f"{side}_rgb"].append(_rgb01(s.get(f"{side}_rgb"), len(pts))[idx].astype(np.float32))
+            out[f"{side}_rgb"].append(rgb01(s.get(f"{side}_rgb"), len(pts))[idx].astype(np.float32))
             out[f"{side}_labels"].append(labels[idx])
         t_action = np.asarray(s["T_action"], np.float64)
         t_next = np.asarray(s["T_next"], np.float64)

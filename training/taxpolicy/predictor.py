@@ -2,7 +2,7 @@
 
 The networks in ``taxpolicy.model`` take prepared tensors only. ``CloudPredictor`` does the preparation
 that turns a raw observation into those tensors, the same as the training pipeline's: each cloud is
-down-sampled (or padded) to ``cfg.n_points`` with ``data.prepare_cloud`` (seed 0), RGB (uint8 or
+down-sampled (or padded) to ``cfg.n_points`` with ``clouds.prepare_cloud`` (seed 0), RGB (uint8 or
 [0, 1]) is scaled to [0, 1], and the tensors go to the model's device; the model runs in eval mode
 without gradients.
 
@@ -19,7 +19,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from taxpolicy.data import prepare_cloud
+from taxpolicy.clouds import prepare_cloud
 from taxpolicy.model.heads import phase_onehot
 
 

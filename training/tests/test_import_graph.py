@@ -70,12 +70,13 @@ def test_model_modules_import_only_the_config_and_each_other():
     for m in mods:
         outside = {r for r in reached(m) if not r.startswith("taxpolicy.model")}
         assert outside <= {"taxpolicy", "taxpolicy.config"}, (m, outside)
+        assert not {"taxpolicy.data", "taxpolicy.clouds"} & reached(m), m
 
 
 def test_the_import_reader_sees_the_data_pipeline_where_it_is_used():
     # the predictor imports it at the top and the policy reaches it through an import inside a
     # function: the reader must find both, or the test above proves nothing
-    assert "taxpolicy.data" in _direct_imports("taxpolicy.predictor")
+    assert "taxpolicy.clouds" in _direct_imports("taxpolicy.predictor")
     assert "taxpolicy.predictor" in _direct_imports("taxpolicy.policy")
-    assert "taxpolicy.data" in reached("taxpolicy.policy")
+    assert "taxpolicy.clouds" in reached("taxpolicy.policy")
     assert {"taxpolicy.model", "taxpolicy.model.heads"} <= reached("taxpolicy.predictor")

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from taxpolicy.clouds import label_budgets, prepare_cloud
 from taxpolicy.config import Config, cpu_config
-from taxpolicy.data import label_budgets, prepare_cloud, preprocess_samples
+from taxpolicy.data import preprocess_samples
 
 
 def _cloud(counts: dict[int, int], seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

@@ -5,12 +5,12 @@ import pytest
 import torch
 from _fake_demos import placeholder_demos
 
+from taxpolicy.clouds import downsample_indices
 from taxpolicy.config import DataConfig
 from taxpolicy.data import (
     KeyframeDataset,
     UnusableDemo,
     augment_sample,
-    downsample_indices,
     load_demos,
     preprocess_samples,
     split_by_demo,
