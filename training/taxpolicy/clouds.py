@@ -107,4 +107,5 @@ def prepare_cloud(
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     lab = None if labels is None else np.asarray(labels).reshape(-1)
     idx = cloud_indices(pts, n, seed, radius, min_neighbors, lab)
-    return pts[idx].astype(np.float32), rgb01(rgb, len(pts))[idx].astype(np.float32)
+    colors = None if rgb is None else np.asarray(rgb).reshape(-1, 3)[idx]  # convert the kept points only
+    return pts[idx].astype(np.float32), rgb01(colors, len(pts[idx]))

@@ -77,7 +77,8 @@ def preprocess_samples(samples: Sequence[dict[str, Any]], cfg: DataConfig) -> di
                 labels if cfg.label_budget else None,
             )
             out[f"{side}_points"].append(pts[idx].astype(np.float32))
-            out[f"{side}_rgb"].append(rgb01(s.get(f"{side}_rgb"), len(pts))[idx].astype(np.float32))
+            rgb = s.get(f"{side}_rgb")
+            out[f"{side}_rgb"].append(rgb01(None if rgb is None else np.asarray(rgb)[idx], len(pts[idx])))
             out[f"{side}_labels"].append(labels[idx])
         t_action = np.asarray(s["T_action"], np.float64)
         t_next = np.asarray(s["T_next"], np.float64)

@@ -60,7 +60,6 @@ def diagnose(
     experts of ``seeds``."""
     import pytax
 
-    use_rgb = predictor.use_rgb
     rot: dict[int, list[float]] = {}
     folded: dict[int, list[float]] = {}
     trans: dict[int, list[float]] = {}
@@ -86,10 +85,7 @@ def diagnose(
         names = [s["phase"] for s in samples]
         for s in samples:
             k = int(s["phase_index"])
-            rgb = (s["action_rgb"], s["anchor_rgb"]) if use_rgb else (None, None)
-            pts = (s["action_points"], s["anchor_points"])
-            labels = {"action_labels": s["action_labels"], "anchor_labels": s["anchor_labels"]}
-            pred = predictor.predict_tcp(*pts, k, *rgb, tcp_pose=s["T_action"], **labels)
+            pred = predictor.predict_clouds(s, k, s["T_action"], next_tcp=True)
             true = np.asarray(s["T_next"], np.float64)
             r, f, t = pose_error(pred, true, int(s.get("symmetry", 1)))
             rot.setdefault(k, []).append(r)

@@ -142,9 +142,7 @@ class ModelPredictor:
         self.use_rgb = self.cloud.use_rgb
 
     def __call__(self, clouds: dict[str, np.ndarray], phase_index: int, obs: Mapping[str, Any]) -> np.ndarray:
-        args = (clouds["action_points"], clouds["anchor_points"], phase_index)
-        extra = {k: clouds.get(k) for k in ("action_rgb", "anchor_rgb", "action_labels", "anchor_labels")}
-        return self.cloud.predict(*args, **extra, tcp_pose=obs.get("gripper_pose"))
+        return self.cloud.predict_clouds(clouds, phase_index, obs.get("gripper_pose"))
 
 
 class OraclePredictor:

@@ -13,6 +13,7 @@ gripper-centric baseline the next TCP pose, so the other form needs the current 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -59,6 +60,23 @@ class CloudPredictor:
     def predict_tcp(self, *args: Any, **kwargs: Any) -> np.ndarray:
         """The next TCP pose (4, 4) float64: ``predict(..., next_tcp=True)``."""
         return self.predict(*args, next_tcp=True, **kwargs)
+
+    def predict_clouds(
+        self, clouds: Mapping[str, Any], phase_index: int, tcp_pose: Any = None, next_tcp: bool = False
+    ) -> np.ndarray:
+        """``predict`` on a split's dict (``action_points/rgb/labels``, ``anchor_points/rgb/labels``,
+        as ``pytax.keyframe_samples`` and ``policy.split_observation`` give it)."""
+        return self.predict(
+            clouds["action_points"],
+            clouds["anchor_points"],
+            phase_index,
+            clouds.get("action_rgb"),
+            clouds.get("anchor_rgb"),
+            tcp_pose,
+            clouds.get("action_labels"),
+            clouds.get("anchor_labels"),
+            next_tcp,
+        )
 
     def _tcp(self, tcp_pose: Any) -> np.ndarray:
         if tcp_pose is None:

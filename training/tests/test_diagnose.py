@@ -21,7 +21,8 @@ class Replay:
             t[:3, 3] += offset
             self.t_hats.append(t @ np.linalg.inv(s["T_action"]))
 
-    def predict_tcp(self, action, anchor, k, action_rgb=None, anchor_rgb=None, tcp_pose=None, **labels):
+    def predict_clouds(self, clouds, k, tcp_pose=None, next_tcp=False):
+        assert next_tcp
         return self.t_hats.pop(0) @ tcp_pose
 
 
