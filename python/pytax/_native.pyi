@@ -238,7 +238,9 @@ class Env:
 
         A planning failure is not raised: info["failure"] is its message, info["error"] its
         PlanningError subclass (the class; None when the step planned) and info["failure_kind"]
-        that class's kind code (e.g. "outside_workspace")."""
+        that class's kind code (e.g. "outside_workspace"). info["stalled"] says contact held the
+        arm short of its planned end (info["stall_rad"], the largest joint gap); the arm then
+        holds where it stopped rather than pressing on."""
     def episode(self, images: bool = True) -> Episode:
         """The episode recorded since the last reset."""
     def expert_actions(self) -> list[dict]:

@@ -35,6 +35,21 @@ def test_env_label_kinds_match_the_episode(episode):
     assert kinds["table"] == "background" and kinds["pick_and_lift_target"] == "object"
 
 
+def test_step_reports_an_arm_stopped_by_contact():
+    env = pytax.Env("reach_target", image_size=16, action_repeats=0)
+    env.reset(seed=0)
+    pose = np.array(env.episode(images=False).gripper_pose[0])
+    free = dict(pose=pose.copy(), gripper_open=False, ignore_collisions=True)
+    free["pose"][2, 3] -= 0.2
+    _, _, _, _, info = env.step(free)
+    assert not info["stalled"] and info["stall_rad"] < 0.002
+    # 2 cm below the table top, collisions ignored: the fingers stop on the table.
+    pressed = dict(free, pose=pose.copy())
+    pressed["pose"][2, 3] = 0.752 - 0.02
+    _, _, _, _, info = env.step(pressed)
+    assert info["stalled"] and info["stall_rad"] > 0.05 and info["final_error_m"] > 0.01
+
+
 @pytest.mark.parametrize("gripper_only", [False, True])
 def test_live_split_equals_keyframe_samples(episode, gripper_only):
     samples = pytax.keyframe_samples(episode, gripper_only=gripper_only)

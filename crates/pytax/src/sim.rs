@@ -75,6 +75,8 @@ fn info_dict<'py>(py: Python<'py>, i: &StepInfo) -> PyResult<Bound<'py, PyDict>>
     d.set_item("z_offset_waypoint", i.z_offset_waypoint)?;
     d.set_item("final_error_m", i.final_error.0)?;
     d.set_item("final_error_rad", i.final_error.1)?;
+    d.set_item("stall_rad", i.stall)?;
+    d.set_item("stalled", i.stalled)?;
     d.set_item("grasped", i.grasped.clone())?;
     d.set_item("released", i.released.clone())?;
     d.set_item("frames", (i.frames.start, i.frames.end))?;

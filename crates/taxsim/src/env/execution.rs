@@ -73,6 +73,8 @@ impl Env {
             perturbation_tries: 0,
             z_offset_waypoint: false,
             final_error: (0.0, 0.0),
+            stall: 0.0,
+            stalled: false,
             grasped: None,
             released: None,
             frames: first_frame..first_frame,
@@ -121,7 +123,9 @@ impl Env {
     }
 
     /// One planning call and, when it succeeds, its execution. Returns whether the TCP ended
-    /// within the tolerance.
+    /// within the tolerance. An execution whose arm ended short of the trajectory's last
+    /// configuration by more than `stall_tolerance` was held back by contact (`info.stalled`);
+    /// the arm is then unloaded (see [`Env::unload_arm`]).
     fn move_arm(&mut self, action: &Waypoint, info: &mut StepInfo) -> SimResult<bool> {
         let plan = self.plan_motion(action)?;
         info.perturbation_tries += plan.heuristics.perturbation_tries;
@@ -140,6 +144,18 @@ impl Env {
         );
         self.execute(&q, &qd)?;
         info.executions += 1;
+        let reached = self.sim()?.joint_positions();
+        info.stall = q.last().map_or(0.0, |target| {
+            target
+                .iter()
+                .zip(reached.iter())
+                .map(|(t, r)| (t - r).abs())
+                .fold(0.0, f64::max)
+        });
+        info.stalled = info.stall > self.config.stall_tolerance;
+        if info.stalled {
+            self.unload_arm(&reached)?;
+        }
         let tcp = self.sim()?.tcp_pose();
         info.final_error = (
             translation_error(&tcp, &action.pose),
@@ -163,6 +179,17 @@ impl Env {
             let last = *last;
             self.sim_mut()?.set_arm_targets(&last, &[0.0; 7]);
         }
+        self.settle_arm()?;
+        self.close_frame()
+    }
+
+    /// Makes the arm hold the configuration where contact stopped it. Left at the trajectory's
+    /// end, the joint motors keep pressing the hand, or the object it holds, into whatever
+    /// stopped it, and an open then lets that load go: put_knife_on_chopping_board's policy
+    /// threw the knife off the board at release. Unloaded first, the knife's success over the
+    /// same 100 evaluation scenes went from 85 to 90 (issue 14).
+    fn unload_arm(&mut self, reached: &JointVector) -> SimResult<()> {
+        self.sim_mut()?.set_arm_targets(reached, &[0.0; 7]);
         self.settle_arm()?;
         self.close_frame()
     }

@@ -5,7 +5,8 @@
 //! joint motors at 240 Hz while recording one frame per 20 Hz control step, hold the final
 //! target until the arm has settled (its end frame waits for that), repeat when the TCP ended
 //! more than 5 mm / 1 degree from the target, then actuate the gripper (close, then attach; or
-//! release, then open).
+//! release, then open). When contact held the arm short of its planned end, the arm holds where
+//! it stopped instead of pressing on.
 //!
 //! One file per stage: `planning` (the planner and its collision world built from the scene),
 //! `execution` (the action-repeat loop, trajectory tracking, settle and gripper), `recording`
@@ -54,6 +55,10 @@ pub struct EnvConfig {
     pub action_repeats: usize,
     /// Arrival tolerance (m, rad) of the action repeat.
     pub tolerance: (f64, f64),
+    /// rad; an execution that ends with a joint farther than this from the trajectory's last
+    /// configuration was stopped by contact (a held object against the board, a finger on
+    /// the table). Free motions end within about 1 mrad.
+    pub stall_tolerance: f64,
     /// Physics steps after the scene is built, before frame 0 (objects settle).
     pub settle_steps: usize,
     /// After a motion, at most this many control periods holding its final target while the
@@ -79,6 +84,7 @@ impl Default for EnvConfig {
             },
             action_repeats: 10,
             tolerance: (0.005, 1f64.to_radians()),
+            stall_tolerance: 0.01,
             settle_steps: 60,
             // One second. The speed is keyframe discovery's threshold, without a margin: the
             // settle reads the numbers the frame records, so exactly the motions whose end would
@@ -106,6 +112,12 @@ pub struct StepInfo {
     pub z_offset_waypoint: bool,
     /// TCP error after the motion (m, rad).
     pub final_error: (f64, f64),
+    /// Largest joint distance (rad) between the last execution's end and its trajectory's
+    /// last configuration.
+    pub stall: f64,
+    /// That distance exceeded `EnvConfig::stall_tolerance`: contact held the arm back, and the
+    /// arm now holds where it stopped.
+    pub stalled: bool,
     /// Object attached by a close, or released by an open.
     pub grasped: Option<String>,
     pub released: Option<String>,

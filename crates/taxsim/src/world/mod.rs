@@ -45,6 +45,7 @@ pub struct Sim {
     finger_target: f64,
     /// Arm joint positions before the latest physics step, for [`Sim::joint_position_rates`].
     q_before_step: JointVector,
+    arm_target: JointVector,
     /// Simulation time (s).
     pub time: f64,
 }
@@ -103,6 +104,7 @@ impl Sim {
             finger_cmd: FINGER_OPEN,
             finger_target: FINGER_OPEN,
             q_before_step: *q0,
+            arm_target: *q0,
             time: 0.0,
         };
         for spec in objects {
@@ -164,6 +166,7 @@ impl Sim {
 
     /// Joint motor targets for the next physics step (position and feed-forward velocity).
     pub fn set_arm_targets(&mut self, q: &JointVector, qd: &JointVector) {
+        self.arm_target = *q;
         let (k, d) = (
             self.settings.motor_stiffness as f32,
             self.settings.motor_damping as f32,
@@ -243,6 +246,11 @@ impl Sim {
                 })
             })
             .unwrap_or((0.0, 0.0))
+    }
+
+    /// The joint motors' position targets.
+    pub fn arm_targets(&self) -> JointVector {
+        self.arm_target
     }
 
     pub fn joint_positions(&self) -> JointVector {
