@@ -1,0 +1,58 @@
+"""scripts/failure_report.py on rollouts recorded here: a missed grasp and a completed demo."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+
+import pytax
+
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "failure_report.py"
+
+
+def _load():
+    spec = importlib.util.spec_from_file_location("failure_report", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _record(seed: int, phase: str, reason: str) -> dict:
+    return {
+        "seed": seed,
+        "success": False,
+        "failure_phase": phase,
+        "failure_reason": reason,
+        "failure_detail": None,
+    }
+
+
+def test_a_grasp_beside_the_block_reads_as_never_grasped(tmp_path):
+    report = _load()
+    env = pytax.Env("pick_and_lift", image_size=16, action_repeats=0)
+    env.reset(seed=3)
+    # Every expert waypoint 15 cm to the side: the gripper closes on nothing.
+    for a in env.expert_actions():
+        pose = np.array(a["pose"])
+        pose[1, 3] += 0.15
+        env.step(dict(a, pose=pose))
+    env.episode().write(tmp_path / "ep.mcap", observations="none")
+    row = report.describe(
+        "pick_and_lift", _record(3, "final", "final_phase_no_success"), tmp_path / "ep.mcap"
+    )
+    assert row["group"] == "never grasped" and row["events"] == []
+    # The expert lifts the target; here it stayed on the table. The distractors did not move.
+    assert row["offset_from_expert_mm"]["pick_and_lift_target"] > 100
+    assert row["offset_from_expert_mm"]["stack_blocks_distractor0"] < 1
+
+
+def test_the_expert_demo_ends_on_target(tmp_path):
+    report = _load()
+    ep = pytax.run_expert("pick_and_lift", 3, image_size=16)
+    ep.write(tmp_path / "ep.mcap", observations="none")
+    row = report.describe(
+        "pick_and_lift", _record(3, "final", "final_phase_no_success"), tmp_path / "ep.mcap"
+    )
+    assert row["group"] == "still held"
+    assert [e.split()[0] for e in row["events"]] == ["grasp"]
+    assert max(row["offset_from_expert_mm"].values()) == 0.0
