@@ -57,14 +57,22 @@ fn planner_shape(parts: &[Part]) -> Shape {
 fn collision_world(sim: &Sim) -> SimResult<CollisionWorld> {
     let mut world = CollisionWorld::new();
     for o in &sim.objects {
-        if matches!(o.spec.kind, BodyKind::Visual) {
-            continue;
+        let pose = sim.object_pose(&o.spec.name)?;
+        match o.spec.kind {
+            BodyKind::Visual => {}
+            // One obstacle per part: the planner relaxes the obstacles a start touches, and
+            // a relaxed safe body would let a plan from its floor pass through its shelves.
+            BodyKind::Fixed if o.spec.parts.len() > 1 => {
+                for (k, part) in o.spec.parts.iter().enumerate() {
+                    world.add_obstacle(
+                        &format!("{}#{k}", o.spec.name),
+                        &planner_shape(std::slice::from_ref(part)),
+                        pose,
+                    )?;
+                }
+            }
+            _ => world.add_obstacle(&o.spec.name, &planner_shape(&o.spec.parts), pose)?,
         }
-        world.add_obstacle(
-            &o.spec.name,
-            &planner_shape(&o.spec.parts),
-            sim.object_pose(&o.spec.name)?,
-        )?;
     }
     if let Some(held) = sim.held_object() {
         let rel = sim.panda.fk_hand(&sim.joint_positions()).inverse() * sim.object_pose(held)?;
@@ -99,5 +107,34 @@ impl Env {
         Ok(self
             .planner
             .plan_to_pose(&start, &action.pose, &world, &opts)?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::EnvConfig;
+
+    #[test]
+    fn fixed_bodies_are_one_obstacle_per_part() {
+        let config = EnvConfig {
+            image_size: 16,
+            ..EnvConfig::default()
+        };
+        let mut env = Env::new("put_money_in_safe", config).unwrap();
+        env.reset(0).unwrap();
+        let sim = env.sim().unwrap();
+        let world = collision_world(sim).unwrap();
+        let names = world.names();
+        // Single-part and dynamic bodies keep their names (allowed pairs refer to them).
+        assert!(names.contains(&"table") && names.contains(&"dollar_stack"));
+        assert!(!names.contains(&"safe_body"));
+        let parts = sim.object("safe_body").unwrap().spec.parts.len();
+        assert!(parts > 1);
+        let split: Vec<_> = names
+            .iter()
+            .filter(|n| n.starts_with("safe_body#"))
+            .collect();
+        assert_eq!(split.len(), parts, "{names:?}");
     }
 }
