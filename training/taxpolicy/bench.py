@@ -142,11 +142,19 @@ def generate_demo_set(
 
 
 def train_run(
-    task: str, demo_dir: Path, run_dir: Path, config: Config, variant: Variant, steps: int | None, seed: int
+    task: str,
+    demo_dir: Path,
+    run_dir: Path,
+    config: Config,
+    variant: Variant,
+    steps: int | None,
+    seed: int,
+    restarts: int = 1,
 ) -> dict[str, Any]:
-    """Train one model of ``variant`` on ``demo_dir`` into ``run_dir``; returns validation metrics."""
+    """Train one model of ``variant`` on ``demo_dir`` into ``run_dir`` (the best of ``restarts``
+    seeds by validation error); returns validation metrics."""
     from taxpolicy.data import load_demos, read_demo_samples, split_by_demo
-    from taxpolicy.train import train
+    from taxpolicy.restarts import train_restarts
 
     cfg = Config.from_dict(config.to_dict())
     cfg.task = task
@@ -159,7 +167,9 @@ def train_run(
         cache_dir = demo_dir / ".cache_gripper_only"
     arrays, _ = load_demos(demo_dir, cfg.data, cache_dir, reader)
     tr, va = split_by_demo(arrays, cfg.data.val_fraction)
-    result = train(cfg, tr, va if len(va["phase_index"]) else None, run_dir, steps=steps)
+    result = train_restarts(
+        cfg, tr, va if len(va["phase_index"]) else None, run_dir, restarts=restarts, steps=steps
+    )
     return {"step": result.step, **result.val}
 
 
@@ -178,6 +188,7 @@ def run_bench(
     seed: int = 0,
     image_size: int = 128,
     jobs: int = 1,
+    restarts: int = 1,
     log: Callable[[str], None] = print,
     trainer: Callable[..., dict[str, Any]] = train_run,
     demo_generator: Callable[..., list[str]] = generate_demo_set,
@@ -213,14 +224,15 @@ def run_bench(
                 work["demos"] += 1
                 log(f"[{task}]   {time.perf_counter() - t0:.1f} s")
             rdir: Path | None = tdir / "runs" / v.run if v.run else None
-            want_run = json.loads(
-                json.dumps({"config": cfg.to_dict(), "steps": steps, "seed": seed, "demos": want})
-            )
+            spec = {"config": cfg.to_dict(), "steps": steps, "seed": seed, "demos": want}
+            if restarts != 1 and v.run:
+                spec["restarts"] = restarts  # absent for one, as in runs made before restarts
+            want_run = json.loads(json.dumps(spec))
             done = _read_json(rdir / "done.json") if rdir else {}
             if rdir and (not done or done.get("spec") != want_run or not (rdir / "checkpoint.pt").exists()):
                 log(f"[{task}] training {v.run} ({cfg.name}, {steps or cfg.train.steps} steps) -> {rdir}")
                 t0 = time.perf_counter()
-                val = trainer(task, ddir, rdir, cfg, v, steps, seed)
+                val = trainer(task, ddir, rdir, cfg, v, steps, seed, restarts)
                 write_json(
                     rdir / "done.json", {"spec": want_run, "val": val, "train_s": time.perf_counter() - t0}
                 )
@@ -380,6 +392,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--jobs", type=int, default=1, help="processes for demos and evaluation (0: all cores)")
     p.add_argument("--out", default="bench_results", help="results folder (resumed when it exists)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    p.add_argument(
+        "--restarts",
+        type=int,
+        default=1,
+        help="train this many seeds per run and keep the lowest validation error (taxpolicy.restarts)",
+    )
     p.set_defaults(func=_cmd)
 
 
@@ -401,6 +419,7 @@ def _cmd(args: argparse.Namespace) -> int:
         args.seed,
         args.image_size,
         args.jobs,
+        args.restarts,
     )
     print(markdown_tables(res))
     w = res["work_done"]
