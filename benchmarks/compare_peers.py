@@ -1,0 +1,225 @@
+"""Our figures beside the peers', measured back to back in one run, with the ratios.
+
+    python benchmarks/compare_peers.py --setup      # once: the peers' venv from PyPI (pinned)
+    python benchmarks/compare_peers.py              # everything, ~3 min; --only physics render ...
+    python benchmarks/compare_peers.py --out perf.json
+
+Run it with the project's venv (it imports pytax and numpy). The peer scripts in
+``benchmarks/peers/`` run in their own venv (``--peer-python``, default
+``$TAXPOLICY_CACHE/venv-peers``). Sections, each ours then the peer's, on the same machine:
+
+* ``physics``: Panda + 3 cubes under motor targets at 240 Hz: criterion's
+  ``physics_step_panda_3_cubes_240hz`` (``crates/taxsim/benches/sim.rs``) and the per-joint tracking
+  error (``examples/tracking.rs``), against MuJoCo and PyBullet with control every step.
+* ``render``: our five cameras, RGB + depth + labels, at 128 and 256 px (criterion
+  ``render_5_cameras_*``), against one camera of MuJoCo (EGL, no shadows or MSAA, RGB + depth +
+  segmentation) and PyBullet's TinyRenderer.
+* ``fps``: farthest-point sampling 100k -> 512 points (``pytax.farthest_point_sample``) against
+  Open3D's ``farthest_point_down_sample``.
+* ``procrustes``: 10,000 weighted Procrustes problems of 512 points (``pytax.procrustes_batch``)
+  against numpy's batched einsum + SVD, in this process on the same arrays.
+* ``demos``: 100 pick_and_lift expert demos with keyframe rendering (``pytax.generate_demos``);
+  ours only.
+
+A machine shared with other work slows both sides; every result records the load average.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+PEERS = ROOT / "benchmarks" / "peers"
+CACHE = Path(os.environ.get("TAXPOLICY_CACHE", Path.home() / ".cache" / "taxpolicy"))
+PEER_PACKAGES = [
+    "numpy==2.4.6",
+    "scipy==1.17.1",
+    "pybullet==3.2.7",
+    "mujoco==4.0.1",
+    "open3d==0.20.0",
+    "PyOpenGL",
+]
+SECTIONS = ("physics", "render", "fps", "procrustes", "demos")
+
+
+def _median_time(fn: Callable[[], object], repeats: int) -> float:
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def _peer(python: str, script: str, *args: str) -> dict[str, Any]:
+    out = subprocess.run(
+        [python, str(PEERS / script), *args], capture_output=True, text=True, check=True, cwd=PEERS
+    ).stdout
+    return json.loads(out[out.index("{") :])
+
+
+def _criterion(package: str, bench: str, filters: list[str]) -> dict[str, float]:
+    """Mean seconds per iteration of the criterion benchmarks matching ``filters``, by full id."""
+    with tempfile.TemporaryDirectory() as home:
+        env = dict(os.environ, CRITERION_HOME=home)
+        cmd = ["cargo", "bench", "-q", "-p", package, "--bench", bench, "--", *filters]
+        cmd += ["--warm-up-time", "1", "--measurement-time", "3", "--noplot"]
+        subprocess.run(cmd, cwd=ROOT, env=env, check=True, capture_output=True)
+        found = {}
+        for meta in Path(home).glob("**/new/benchmark.json"):
+            full_id = json.loads(meta.read_text())["full_id"]
+            est = json.loads((meta.parent / "estimates.json").read_text())
+            found[full_id] = est["mean"]["point_estimate"] * 1e-9
+        return found
+
+
+def physics(peer_python: str) -> dict[str, Any]:
+    ours = _criterion("taxsim", "sim", ["physics_step_panda_3_cubes_240hz"])
+    step_s = ours["physics_step_panda_3_cubes_240hz"]
+    track = subprocess.run(
+        ["cargo", "run", "-q", "--release", "-p", "taxsim", "--example", "tracking"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    listed = re.search(r"max error per joint \(mrad\): \[([^\]]*)\]", track)
+    per_joint = [float(x) for x in listed.group(1).split(",")] if listed else []
+    mj = _peer(peer_python, "mujoco_arm.py")["physics"]
+    pb = _peer(peer_python, "pybullet_panda.py")["physics"]
+    mj_rate = mj["steps_per_s_with_position_control_median"]
+    pb_rate = pb["steps_per_s_with_position_control_median"]
+    return {
+        "ours_steps_per_s": 1.0 / step_s,
+        "ours_tracking_mrad_per_joint": per_joint,
+        "mujoco_steps_per_s": mj_rate,
+        "pybullet_steps_per_s": pb_rate,
+        "ratio_vs_mujoco": (1.0 / step_s) / mj_rate,
+        "ratio_vs_pybullet": (1.0 / step_s) / pb_rate,
+        "note": "steps of 1/240 s (ours, PyBullet) and 2 ms (MuJoCo's scene)",
+    }
+
+
+def render(peer_python: str) -> dict[str, Any]:
+    ours = _criterion("taxsim", "sim", ["render_5_cameras"])
+    mj = _peer(peer_python, "mujoco_arm.py")["render"].get("egl", {})
+    pb = _peer(peer_python, "pybullet_panda.py")["camera_tiny_renderer"]
+    out: dict[str, Any] = {}
+    for size in (128, 256):
+        five = ours[f"render_5_cameras_{size}px"] * 1e3
+        row = {"ours_5_cameras_ms": five, "ours_per_camera_ms": five / 5}
+        key = f"no_shadow_no_msaa {size}x{size}"
+        if mj.get("ok") and key in mj:
+            row["mujoco_per_camera_ms"] = mj[key]["rgb+depth+seg"]["ms_per_frame_median"]
+            row["ratio_per_camera_vs_mujoco"] = row["mujoco_per_camera_ms"] / row["ours_per_camera_ms"]
+        pb_row = pb[f"{size}x{size} rgb_depth_seg(object)"]
+        row["pybullet_per_camera_ms"] = pb_row["ms_per_image_median"]
+        row["ratio_per_camera_vs_pybullet"] = row["pybullet_per_camera_ms"] / row["ours_per_camera_ms"]
+        out[str(size)] = row
+    return out
+
+
+def _surface_cloud(n: int) -> np.ndarray:
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from numpy_core_ops import surface_cloud
+
+    return surface_cloud(n, np.random.default_rng(0)).astype(np.float64)
+
+
+def fps(peer_python: str, repeats: int) -> dict[str, Any]:
+    import pytax
+
+    pts = _surface_cloud(100_000)
+    ours = _median_time(lambda: pytax.farthest_point_sample(pts, 512), repeats) * 1e3
+    o3d = _peer(peer_python, "open3d_fps.py")["surface"]["o3d_fps_512_ms_median"]
+    return {"ours_ms": ours, "open3d_ms": o3d, "ratio_vs_open3d": o3d / ours}
+
+
+def procrustes(repeats: int) -> dict[str, Any]:
+    import pytax
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from numpy_core_ops import procrustes_batch
+
+    rng = np.random.default_rng(0)
+    src = rng.normal(size=(10_000, 512, 3))
+    dst = src + rng.normal(scale=0.01, size=src.shape)
+    w = rng.uniform(0.1, 1.0, size=(10_000, 512))
+    ours = _median_time(lambda: pytax.procrustes_batch(src, dst, w), repeats)
+    ref = _median_time(lambda: procrustes_batch(src, dst, w), repeats)
+    return {
+        "ours_us_per_problem": ours * 1e2,
+        "numpy_us_per_problem": ref * 1e2,
+        "ratio_vs_numpy": ref / ours,
+    }
+
+
+def demos() -> dict[str, Any]:
+    import pytax
+
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        pytax.generate_demos("pick_and_lift", 100, 0, d, jobs=1)
+        wall = time.perf_counter() - t0
+    return {"pick_and_lift_100_demos_s": wall}
+
+
+def setup(python: Path) -> int:
+    if not python.exists():
+        subprocess.run([sys.executable, "-m", "venv", str(python.parents[1])], check=True)
+    subprocess.run([str(python), "-m", "pip", "install", "--quiet", *PEER_PACKAGES], check=True)
+    print(f"peers installed in {python.parents[1]}")
+    return 0
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--setup", action="store_true", help="create the peers' venv and install them")
+    p.add_argument("--peer-python", default=str(CACHE / "venv-peers" / "bin" / "python"))
+    p.add_argument("--only", nargs="+", choices=SECTIONS, default=list(SECTIONS))
+    p.add_argument("--repeats", type=int, default=5, help="timed repeats of the in-process figures")
+    p.add_argument("--out", help="write the results as JSON here")
+    args = p.parse_args()
+    if args.setup:
+        return setup(Path(args.peer_python))
+    if not Path(args.peer_python).exists():
+        raise SystemExit(f"no peer Python at {args.peer_python}: run with --setup first")
+    run: dict[str, Callable[[], dict[str, Any]]] = {
+        "physics": lambda: physics(args.peer_python),
+        "render": lambda: render(args.peer_python),
+        "fps": lambda: fps(args.peer_python, args.repeats),
+        "procrustes": lambda: procrustes(args.repeats),
+        "demos": demos,
+    }
+    results: dict[str, Any] = {
+        "date": time.strftime("%Y-%m-%d %H:%M"),
+        "cpus": os.cpu_count(),
+        "loadavg_at_start": os.getloadavg(),
+    }
+    for name in args.only:
+        t0 = time.perf_counter()
+        results[name] = run[name]()
+        results[name]["section_wall_s"] = round(time.perf_counter() - t0, 1)
+        print(f"{name}: {json.dumps(results[name])}", flush=True)
+    results["loadavg_at_end"] = os.getloadavg()
+    if args.out:
+        Path(args.out).write_text(json.dumps(results, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
