@@ -189,11 +189,14 @@ def run_bench(
     image_size: int = 128,
     jobs: int = 1,
     restarts: int = 1,
+    report_only: bool = False,
     log: Callable[[str], None] = print,
     trainer: Callable[..., dict[str, Any]] = train_run,
     demo_generator: Callable[..., list[str]] = generate_demo_set,
 ) -> dict[str, Any]:
-    """Run (or resume) the benchmark; returns the ``results.json`` dict. ``trainer`` and
+    """Run (or resume) the benchmark; returns the ``results.json`` dict. ``report_only``
+    runs nothing: the tables cover the evaluations the folder holds with these episodes and seed
+    (for runs made by several invocations, e.g. with different ``restarts``). ``trainer`` and
     ``demo_generator`` are injectable for tests."""
     out = Path(out)
     cfg = get_config(config) if isinstance(config, str) else config
@@ -216,7 +219,7 @@ def run_bench(
             v = VARIANTS[vname]
             ddir = tdir / ("demos" if v.wrist else "demos_nowrist")
             want = {"task": task, "demos": demos, "seed": seed, "image_size": image_size}
-            if _read_json(ddir / "done.json") != want:
+            if not report_only and _read_json(ddir / "done.json") != want:
                 log(f"[{task}] generating {demos} demos -> {ddir}")
                 t0 = time.perf_counter()
                 demo_generator(task, demos, seed, ddir, image_size, v.wrist, jobs)
@@ -228,8 +231,9 @@ def run_bench(
             if restarts != 1 and v.run:
                 spec["restarts"] = restarts  # absent for one, as in runs made before restarts
             want_run = json.loads(json.dumps(spec))
-            done = _read_json(rdir / "done.json") if rdir else {}
-            if rdir and (not done or done.get("spec") != want_run or not (rdir / "checkpoint.pt").exists()):
+            done = (_read_json(rdir / "done.json") if rdir else None) or {}
+            stale = not done or done.get("spec") != want_run or not (rdir / "checkpoint.pt").exists()
+            if rdir and stale and not report_only:
                 log(f"[{task}] training {v.run} ({cfg.name}, {steps or cfg.train.steps} steps) -> {rdir}")
                 t0 = time.perf_counter()
                 val = trainer(task, ddir, rdir, cfg, v, steps, seed, restarts)
@@ -241,7 +245,9 @@ def run_bench(
             epath = tdir / "eval" / f"{vname}.json"
             ev = _read_json(epath)
             policy = v.policy(image_size)
-            if (
+            if report_only and (not ev or ev.get("episodes") != episodes or ev.get("seed") != seed):
+                continue
+            if not report_only and (
                 not ev
                 or ev.get("episodes") != episodes
                 or ev.get("seed") != seed
@@ -260,7 +266,8 @@ def run_bench(
             task_res[vname]["train_s"] = done.get("train_s")
             task_res[vname]["val"] = done.get("val")
             task_res[vname]["eval_s"] = timing.get("wall_s")
-        results["tasks"][task] = task_res
+        if task_res:
+            results["tasks"][task] = task_res
     results["work_done"] = work
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "results.json", {k: v for k, v in results.items() if k != "work_done"})
@@ -398,6 +405,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=1,
         help="train this many seeds per run and keep the lowest validation error (taxpolicy.restarts)",
     )
+    p.add_argument(
+        "--report-only",
+        action="store_true",
+        help="run nothing; write the tables from the evaluations OUT holds with these episodes and seed",
+    )
     p.set_defaults(func=_cmd)
 
 
@@ -420,6 +432,7 @@ def _cmd(args: argparse.Namespace) -> int:
         args.image_size,
         args.jobs,
         args.restarts,
+        args.report_only,
     )
     print(markdown_tables(res))
     w = res["work_done"]

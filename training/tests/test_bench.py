@@ -53,6 +53,22 @@ def test_bench_writes_tables_and_resumes(bench_dir):
     assert (out / "reach_target" / "eval" / "wrist.json").stat().st_mtime_ns == stamp
 
 
+def test_report_only_runs_nothing(bench_dir):
+    out, kw, calls, first = bench_dir
+
+    def fail(*args):
+        raise AssertionError("report_only must not train or generate demos")
+
+    kw = dict(kw, trainer=fail, demo_generator=fail, tasks=["reach_target", "push_button"], restarts=3)
+    res = bench.run_bench(out, report_only=True, **kw)
+    assert res["work_done"] == {"demos": 0, "train": 0, "eval": 0}
+    # push_button was never run here: left out, not an error.
+    assert list(res["tasks"]) == ["reach_target"]
+    assert res["tasks"]["reach_target"]["wrist"] == first["tasks"]["reach_target"]["wrist"]
+    # Another episode count matches no evaluation in the folder.
+    assert bench.run_bench(out, report_only=True, **dict(kw, episodes=5))["tasks"] == {}
+
+
 def test_eval_is_deterministic_per_seed(bench_dir, tmp_path):
     out = bench_dir[0]
     run = out / "reach_target" / "runs" / "taxpose_rgb"
