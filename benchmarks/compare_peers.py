@@ -55,14 +55,12 @@ PEER_PACKAGES = [
 SECTIONS = ("physics", "render", "fps", "procrustes", "demos")
 
 
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from numpy_core_ops import procrustes_batch, repeat_times, surface_cloud  # noqa: E402
+
+
 def _median_time(fn: Callable[[], object], repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    return statistics.median(repeat_times(fn, repeats))
 
 
 def _peer(python: str, script: str, *args: str) -> dict[str, Any]:
@@ -134,9 +132,6 @@ def render(peer_python: str) -> dict[str, Any]:
 
 
 def _surface_cloud(n: int) -> np.ndarray:
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from numpy_core_ops import surface_cloud
-
     return surface_cloud(n, np.random.default_rng(0)).astype(np.float64)
 
 
@@ -151,9 +146,6 @@ def fps(peer_python: str, repeats: int) -> dict[str, Any]:
 
 def procrustes(repeats: int) -> dict[str, Any]:
     import pytax
-
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from numpy_core_ops import procrustes_batch
 
     rng = np.random.default_rng(0)
     src = rng.normal(size=(10_000, 512, 3))

@@ -96,13 +96,19 @@ def outliers(points: np.ndarray, radius: float) -> np.ndarray:
     return np.nonzero(keep)[0]
 
 
-def timeit(name: str, fn: Callable[[], object], repeats: int) -> None:
+def repeat_times(fn: Callable[[], object], repeats: int) -> list[float]:
+    """Seconds of ``repeats`` calls of ``fn`` after one warm-up call."""
     fn()
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
+    return times
+
+
+def timeit(name: str, fn: Callable[[], object], repeats: int) -> None:
+    times = repeat_times(fn, repeats)
     print(f"{name:<32} median {np.median(times) * 1e3:9.3f} ms  (min {min(times) * 1e3:.3f} ms)")
 
 
