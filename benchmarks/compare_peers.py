@@ -131,14 +131,10 @@ def render(peer_python: str) -> dict[str, Any]:
     return out
 
 
-def _surface_cloud(n: int) -> np.ndarray:
-    return surface_cloud(n, np.random.default_rng(0)).astype(np.float64)
-
-
 def fps(peer_python: str, repeats: int) -> dict[str, Any]:
     import pytax
 
-    pts = _surface_cloud(100_000)
+    pts = surface_cloud(100_000, np.random.default_rng(0)).astype(np.float64)
     ours = _median_time(lambda: pytax.farthest_point_sample(pts, 512), repeats) * 1e3
     o3d = _peer(peer_python, "open3d_fps.py")["surface"]["o3d_fps_512_ms_median"]
     return {"ours_ms": ours, "open3d_ms": o3d, "ratio_vs_open3d": o3d / ours}

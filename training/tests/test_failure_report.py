@@ -42,6 +42,7 @@ def test_a_grasp_beside_the_block_reads_as_never_grasped(tmp_path):
     )
     assert row["group"] == "never grasped" and row["events"] == []
     # The expert lifts the target; here it stayed on the table. The distractors did not move.
+    # Measured 375 mm and 0.0 mm (the sim is deterministic); bounds 3.7x and 1 mm away.
     assert row["offset_from_expert_mm"]["pick_and_lift_target"] > 100
     assert row["offset_from_expert_mm"]["stack_blocks_distractor0"] < 1
 

@@ -40,6 +40,8 @@ fn an_arm_held_by_contact_holds_where_it_stopped() {
     let mut env = Env::new("reach_target", config()).unwrap();
     env.reset(0).unwrap();
     let info = env.step(&down_to(&env, table - 0.02, true)).unwrap();
+    // The simulation is deterministic: measured stall 0.244 rad (5x the bound) and TCP error
+    // 35.0 mm (3.5x the 10 mm bound).
     assert!(info.stalled && info.stall > 0.05, "{info:?}");
     assert!(
         info.final_error.0 > 0.01,
@@ -69,6 +71,7 @@ fn an_arm_held_by_contact_holds_where_it_stopped() {
     let sim = env.sim().unwrap();
     let gap = max_gap(&sim.arm_targets(), &sim.joint_positions());
     assert!(info.stall > 0.05);
+    // Measured 0.257 rad against a 0.244 rad stall: the targets stay at the trajectory's end.
     assert!(
         gap > info.stall * 0.9,
         "motor targets {gap} rad from the arm after a {} rad stall",
@@ -84,5 +87,6 @@ fn free_motion_does_not_read_as_stalled() {
     let goal = down_to(&env, taxsim::scene::TABLE_TOP_Z + 0.2, false);
     let info = env.step(&goal).unwrap();
     assert!(info.failure.is_none() && !info.stalled, "{info:?}");
+    // Free motions here measured 6.5e-5 to 1.3e-4 rad; the bound is 1 mrad (8x over the worst).
     assert!(info.stall < env.config().stall_tolerance / 10.0, "{info:?}");
 }
