@@ -71,6 +71,11 @@ pub(crate) fn obs_dict<'py>(
         "joint_velocities",
         f.joint_velocities.to_vec().into_pyarray(py),
     )?;
+    // What the fingers closed on: about 0 when a grasp closed on nothing.
+    d.set_item(
+        "finger_positions",
+        f.finger_positions.to_vec().into_pyarray(py),
+    )?;
     d.set_item("gripper_open", f.gripper_open)?;
     let images = PyDict::new(py);
     for img in &obs.images {
