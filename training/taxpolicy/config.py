@@ -38,7 +38,7 @@ ARCHS = ("taxpose", "baseline")
 EDGE_MODES = ("cat", "rel")
 LAYER_NORMS = ("dcp", "native")
 DGCNN_LAYOUTS = ("dcp", "edgeconv")
-AUGMENTATIONS = ("none", "yaw", "se3", "drift")
+AUGMENTATIONS = ("none", "yaw", "se3", "drift", "start_drift")
 SCHEDULES = ("constant", "cosine")
 
 

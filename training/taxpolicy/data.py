@@ -276,13 +276,17 @@ def augment_sample(
 ) -> dict[str, np.ndarray]:
     """Apply T0 to the action cloud and T1 to the anchor cloud; update the target and poses, the
     target re-chosen among the sample's symmetric goals (module docstring).
-    ``augmentation``: ``none``, ``yaw`` (both yaw), ``se3`` (action SE(3), anchor yaw) or ``drift``
+    ``augmentation``: ``none``, ``yaw`` (both yaw), ``se3`` (action SE(3), anchor yaw), ``drift``
     (the action alone moved by a small yaw and translation, the start-pose drift that later phases
-    see at evaluation; the anchor and so the goal stay where they are)."""
-    if augmentation == "none":
+    see at evaluation; the anchor and so the goal stay where they are) or ``start_drift`` (the
+    action alone moved by a small rotation about any axis and a translation, in every phase but
+    the first: the first starts at home in every episode, the later ones where a prediction
+    ended, off in any direction)."""
+    first = int(sample.get("phase_index", 0)) == 0
+    if augmentation == "none" or (augmentation == "start_drift" and first):
         return dict(sample, T_gt=sample["T_star"])
-    action_kind = {"se3": "se3", "drift": "small_yaw"}.get(augmentation, "yaw")
-    anchor_kind = "none" if augmentation == "drift" else "yaw"
+    action_kind = {"se3": "se3", "drift": "small_yaw", "start_drift": "se3"}.get(augmentation, "yaw")
+    anchor_kind = "none" if augmentation in ("drift", "start_drift") else "yaw"
     t0 = random_transform(rng, action_kind, sample["action_points"].mean(0), rot_max, trans_max)
     t1 = random_transform(rng, anchor_kind, sample["anchor_points"].mean(0), rot_max, trans_max)
     out = dict(sample)

@@ -313,12 +313,6 @@ def add_policy_flags(p: argparse.ArgumentParser) -> None:
     """Flags that override the run's policy.json (or the defaults)."""
     p.add_argument("--no-repeat", action="store_true", help="turn the action repeat off (action_repeats=0)")
     p.add_argument("--no-jitter", action="store_true", help="no 1 cm jitter on retried attempts")
-    p.add_argument(
-        "--no-symmetric-retry",
-        action="store_true",
-        help="retries keep the predicted goal's turn (no cycling through its symmetric equivalents)",
-    )
-    p.add_argument("--no-regrasp", action="store_true", help="carry on after a grasp that closed on nothing")
     p.add_argument("--attempts", type=int, default=None, help="attempts per phase (default 20)")
     p.add_argument("--no-wrist", action="store_true", help="drop the wrist camera from the fused cloud")
     p.add_argument("--gripper-only", action="store_true", help="gripper-only action cloud")
@@ -332,10 +326,6 @@ def policy_from_flags(base: PolicyConfig, args: argparse.Namespace) -> PolicyCon
         c.action_repeat = False
     if args.no_jitter:
         c.jitter = False
-    if args.no_symmetric_retry:
-        c.symmetric_retry = False
-    if args.no_regrasp:
-        c.regrasp = False
     if args.attempts is not None:
         c.max_attempts = args.attempts
     if args.no_wrist:

@@ -17,17 +17,6 @@ Execution heuristics (reference/taxpose-facts.md section 4), each switchable in 
 * ``max_attempts`` (20) prediction/motion attempts per phase; after a failed attempt the phase is
   re-predicted from the current observation and, with ``jitter``, the target translation gets
   N(0, ``jitter_sigma`` = 1 cm) noise per axis (the authors' ``add_random_jitter``).
-* ``symmetric_retry``: the attempts after a planning failure also cycle the target through the
-  phase goal's declared symmetric equivalents ``G Rz(2 pi j / n)``, j the failures so far (the
-  phase's ``symmetry``; ``CONTINUOUS_TURNS`` samples for a continuous one). They are equally good
-  goals by the phase's declaration, but the planner sees other IK solutions, so a goal out of reach
-  may have a reachable twin (the horizontal knife grasp's hand roll). Phases without a symmetry, and
-  attempts after a missed grasp, retry as before.
-* ``regrasp``: a phase that closes the open gripper and ends with the fingers closed on nothing
-  (their two positions summing to under ``missed_grasp_opening``, 2 mm; the Panda reports its
-  finger positions as a real one does) counts as a failed attempt: the gripper opens, goes back to
-  the pose the phase was predicted from and the phase is re-predicted there, at most
-  ``max_regrasps`` (3) times. Off, the policy carries on with an empty gripper, as Algorithm 1 does.
 * ``z_offset_waypoint``: when the gripper holds an object and collisions are checked, first go to the
   target raised by this much (world z), then to the target. 0 (the default) leaves it to the Env: its
   motion planner already inserts the paper's post-grasp z-offset waypoint (0.1 m) and its own goal
@@ -51,7 +40,6 @@ REASONS = (
     "motion_planning_failure",
     "prediction_failure",
     "final_phase_no_success",
-    "missed_grasp",
     "terminated",
 )
 
@@ -63,10 +51,6 @@ class PolicyConfig:
     max_attempts: int = 20
     jitter: bool = True
     jitter_sigma: float = 0.01
-    symmetric_retry: bool = True
-    regrasp: bool = True
-    max_regrasps: int = 3
-    missed_grasp_opening: float = 0.002  # m, both fingers together
     z_offset_waypoint: float = 0.0
     # The planner's own heuristics: goal perturbation after a planning failure (on with
     # ``jitter``) and its post-grasp z-offset waypoint (m above the goal; 0 disables).
@@ -180,31 +164,6 @@ class OraclePredictor:
         return self.poses[phase_index] @ np.linalg.inv(np.asarray(obs["gripper_pose"], np.float64))
 
 
-# ----------------------------------------------------------------------------- symmetric goals
-
-#: Equivalent goals tried for a phase whose goal has any yaw about the TCP axis.
-CONTINUOUS_TURNS = 4
-
-
-def symmetric_turn(symmetry: int, failed_plans: int) -> np.ndarray | None:
-    """``Rz(2 pi j / n)`` (4x4) for the attempt after ``failed_plans`` planning failures of a
-    phase whose goal symmetry code is ``symmetry`` (1 none, n >= 2 order n, -1 continuous), with
-    ``j = failed_plans mod n``; None for the goal itself."""
-    n = CONTINUOUS_TURNS if symmetry == -1 else symmetry
-    if n < 2 or failed_plans % n == 0:
-        return None
-    theta = 2.0 * np.pi * (failed_plans % n) / n
-    rz = np.eye(4)
-    rz[:2, :2] = [[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]]
-    return rz
-
-
-def finger_opening(obs: Mapping[str, Any]) -> float:
-    """Both fingers' positions summed (m); infinite where the observation has none."""
-    fingers = obs.get("finger_positions")
-    return float(np.sum(fingers)) if fingers is not None else float("inf")
-
-
 # ----------------------------------------------------------------------------- auxiliary
 
 
@@ -297,10 +256,6 @@ class TaxPolicy:
             done_phase = False
             last_reason, last_detail = "motion_planning_failure", None
             holding = not grip and k > 0 and not aux[k - 1][0]
-            symmetry = int(phases[k].get("symmetry", 1))
-            grasping = cfg.regrasp and not grip and k > 0 and aux[k - 1][0]
-            start_pose = np.asarray(obs["gripper_pose"], np.float64)
-            regrasps = replans = 0
             res.attempts.append(0)
             for attempt in range(max(1, cfg.max_attempts)):
                 res.attempts[k] += 1
@@ -316,9 +271,6 @@ class TaxPolicy:
                 target = t_hat @ np.asarray(obs["gripper_pose"], np.float64)
                 if not np.all(np.isfinite(target)):
                     return fail(k, "prediction_failure", "non-finite prediction")
-                turn = symmetric_turn(symmetry, replans) if cfg.symmetric_retry else None
-                if turn is not None:
-                    target = target @ turn
                 if attempt > 0 and cfg.jitter and cfg.jitter_sigma > 0:
                     target = target.copy()
                     target[:3, 3] += rng.normal(0.0, cfg.jitter_sigma, 3)
@@ -337,7 +289,6 @@ class TaxPolicy:
                     res.wall_s = time.perf_counter() - t0
                     return res
                 if info.get("failure"):
-                    replans += 1
                     last_reason, last_detail = classify(info), str(info["failure"])
                     res.attempt_failures.append(
                         {"phase": k, "attempt": attempt, "reason": last_reason, "detail": last_detail}
@@ -347,21 +298,6 @@ class TaxPolicy:
                     continue
                 if terminated or truncated:
                     return fail(k, "terminated", None)
-                can_retry = regrasps < cfg.max_regrasps and attempt + 1 < cfg.max_attempts
-                opening = finger_opening(obs)
-                if grasping and can_retry and opening < cfg.missed_grasp_opening:
-                    # Back to where this phase was predicted from, open: the next attempt
-                    # re-predicts from the same viewpoint, as after a planning failure.
-                    regrasps += 1
-                    last_reason, last_detail = "missed_grasp", f"fingers closed to {1e3 * opening:.1f} mm"
-                    res.attempt_failures.append(
-                        {"phase": k, "attempt": attempt, "reason": last_reason, "detail": last_detail}
-                    )
-                    obs, _, terminated, truncated, info = self._step(env, start_pose, True, aux[k - 1][1])
-                    res.steps += 1
-                    if terminated or truncated or info.get("failure"):
-                        return fail(k, "missed_grasp", last_detail)
-                    continue
                 done_phase = True
                 break
             if not done_phase:

@@ -6,7 +6,6 @@ import pytest
 import pytax
 from taxpolicy.evaluate import eval_seeds, wilson_ci
 from taxpolicy.policy import (
-    CONTINUOUS_TURNS,
     OraclePredictor,
     PolicyConfig,
     TaxPolicy,
@@ -14,7 +13,6 @@ from taxpolicy.policy import (
     classify,
     make_env,
     split_observation,
-    symmetric_turn,
 )
 
 IMG = 32
@@ -35,6 +33,21 @@ def test_env_label_kinds_match_the_episode(episode):
     kinds = {episode.label_names[i]: k for i, k in episode.label_kinds.items()}
     assert kinds["panda_link6"] == "robot_arm" and kinds["panda_link7"] == "gripper"
     assert kinds["table"] == "background" and kinds["pick_and_lift_target"] == "object"
+
+
+def test_obs_reports_what_the_fingers_closed_on():
+    # Open at home; closed on the cube after pick_and_lift's grasp; closed on nothing after
+    # push_button's first keyframe, which closes the empty gripper.
+    env = pytax.Env("pick_and_lift", image_size=IMG)
+    obs, _ = env.reset(seed=3)
+    np.testing.assert_allclose(obs["finger_positions"], [0.04, 0.04], atol=1e-3)
+    for action in env.expert_actions()[:2]:
+        obs, *_ = env.step(action)
+    assert obs["finger_positions"].shape == (2,) and 0.01 < obs["finger_positions"].sum() < 0.08
+    env = pytax.Env("push_button", image_size=IMG)
+    env.reset(seed=3)
+    obs, *_ = env.step(env.expert_actions()[0])
+    assert not obs["gripper_open"] and obs["finger_positions"].sum() < 0.002
 
 
 def test_step_reports_an_arm_stopped_by_contact():
@@ -155,28 +168,8 @@ def test_jitter_switch_and_failure_reasons(jitter):
     assert not r.success and r.attempts == [4] and len(env.poses) == 4
     assert r.failure_phase_name == "reach" and r.failure_reason == "motion_planning_failure"
     assert len(r.attempt_failures) == 4
-    moved = [not np.allclose(p[:3, 3], env.poses[0][:3, 3]) for p in env.poses[1:]]
+    moved = [not np.allclose(p, env.poses[0]) for p in env.poses[1:]]
     assert all(moved) if jitter else not any(moved)
-
-
-@pytest.mark.parametrize("symmetric_retry", [False, True])
-def test_symmetric_retry_cycles_the_goal_about_its_axis(symmetric_retry):
-    # reach_target's goal has any yaw (CONTINUOUS_TURNS equivalents); the jitter is off, so only
-    # the turn about the goal's own z differs between attempts.
-    cfg = PolicyConfig(image_size=IMG, max_attempts=6, jitter=False, symmetric_retry=symmetric_retry)
-    env = CountingEnv(make_env("reach_target", cfg))
-    TaxPolicy(FarPredictor(), cfg).rollout(env, eval_seeds(1)[0])
-    first = env.poses[0]
-    # Every attempt fails to plan, so attempt j follows j planning failures.
-    for attempt, pose in enumerate(env.poses):
-        assert np.allclose(pose[:3, 3], first[:3, 3])
-        turn = np.linalg.inv(first) @ pose
-        want = symmetric_turn(-1, attempt) if symmetric_retry else None
-        assert np.allclose(turn, np.eye(4) if want is None else want, atol=1e-9)
-    if symmetric_retry:
-        assert CONTINUOUS_TURNS == 4 and np.allclose(symmetric_turn(-1, 2)[:3, :3], np.diag([-1, -1, 1]))
-    assert symmetric_turn(1, 3) is None and symmetric_turn(2, 2) is None
-    assert np.allclose(symmetric_turn(2, 3)[:3, :3], np.diag([-1.0, -1.0, 1.0]))
 
 
 def test_no_retries_means_one_attempt():
@@ -191,37 +184,3 @@ def test_wilson_interval_and_seeds():
     assert abs(lo - 0.2366) < 1e-3 and abs(hi - 0.7634) < 1e-3
     assert wilson_ci(0, 10)[0] == 0.0 and abs(wilson_ci(0, 10)[1] - 0.2775) < 1e-3
     assert eval_seeds(3, 5) == [1_000_005, 1_000_006, 1_000_007]
-
-
-class MissFirstGrasp(OraclePredictor):
-    """The expert's keyframes, except that the first grasp prediction is 4 cm off along the hand x
-    axis, so the fingers close on nothing."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.grasp_calls = 0
-
-    def __call__(self, clouds, phase_index, obs):
-        t_hat = super().__call__(clouds, phase_index, obs)
-        if phase_index == 1:
-            self.grasp_calls += 1
-            if self.grasp_calls == 1:
-                goal = t_hat @ np.asarray(obs["gripper_pose"])
-                goal[:3, 3] += goal[:3, :3] @ np.array([0.04, 0.0, 0.0])
-                t_hat = goal @ np.linalg.inv(np.asarray(obs["gripper_pose"]))
-        return t_hat
-
-
-@pytest.mark.parametrize("regrasp", [False, True])
-def test_a_grasp_that_closed_on_nothing_is_retried(regrasp):
-    cfg = PolicyConfig(image_size=IMG, jitter=False, regrasp=regrasp)
-    env = make_env("put_money_in_safe", cfg)
-    predictor = MissFirstGrasp()
-    r = TaxPolicy(predictor, cfg).rollout(env, eval_seeds(1)[0])
-    misses = [f for f in r.attempt_failures if f["reason"] == "missed_grasp"]
-    if regrasp:
-        assert r.success and r.attempts[1] == 2 and predictor.grasp_calls == 2
-        assert len(misses) == 1 and misses[0]["phase"] == 1 and "fingers closed to" in misses[0]["detail"]
-    else:
-        assert not r.success and r.failure_reason == "final_phase_no_success"
-        assert r.attempts[1] == 1 and not misses

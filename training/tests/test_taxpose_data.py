@@ -101,6 +101,24 @@ def test_augmentation_keeps_target_consistent(kind):
         np.testing.assert_allclose(aug["T0"][:3, 2], [0, 0, 1], atol=1e-12)
 
 
+def test_start_drift_moves_the_action_of_later_phases_only():
+    arr = preprocess_samples(synthetic_samples(1, seed=2), DataConfig(n_points=64))
+    first, later = ({k: v[i] for k, v in arr.items()} for i in (0, 1))
+    assert int(first["phase_index"]) == 0 and int(later["phase_index"]) == 1
+    rng = np.random.default_rng(4)
+    kept = augment_sample(first, rng, "start_drift", rot_max=0.26, trans_max=0.03)
+    np.testing.assert_array_equal(kept["action_points"], first["action_points"])
+    np.testing.assert_array_equal(kept["T_gt"], first["T_star"])
+    aug = augment_sample(later, rng, "start_drift", rot_max=0.26, trans_max=0.03)
+    # the anchor and the goal stay; the action start moves by a small rigid motion
+    np.testing.assert_array_equal(aug["anchor_points"], later["anchor_points"])
+    np.testing.assert_allclose(aug["T_next"], later["T_next"], atol=1e-12)
+    np.testing.assert_allclose(aug["T_gt"] @ aug["T_action"], later["T_next"], atol=1e-9)
+    angle = np.degrees(np.arccos(np.clip((np.trace(aug["T0"][:3, :3]) - 1) / 2, -1, 1)))
+    moved = np.linalg.norm(aug["action_points"].mean(0) - later["action_points"].mean(0))
+    assert 0 < angle <= np.degrees(0.26) + 1e-6 and 0 < moved <= 0.03 + 1e-6
+
+
 def test_dataset_batches_are_deterministic():
     arr = preprocess_samples(synthetic_samples(1, seed=3), DataConfig(n_points=32))
     ds = KeyframeDataset(arr, "se3", seed=0)
