@@ -4,6 +4,7 @@ import importlib.util
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import pytax
 
@@ -45,6 +46,9 @@ def test_a_grasp_beside_the_block_reads_as_never_grasped(tmp_path):
     # Measured 375 mm and 0.0 mm (the sim is deterministic); bounds 3.7x and 1 mm away.
     assert row["offset_from_expert_mm"]["pick_and_lift_target"] > 100
     assert row["offset_from_expert_mm"]["stack_blocks_distractor0"] < 1
+    # The first grasp is the expert's moved 15 cm: a pure offset, measured in the expert's hand frame.
+    assert np.linalg.norm(row["grasp_offset"]["xyz_mm"]) == pytest.approx(150, abs=0.2)
+    assert row["grasp_offset"]["rot_deg"] < 0.1
 
 
 def test_the_expert_demo_ends_on_target(tmp_path):
@@ -57,3 +61,6 @@ def test_the_expert_demo_ends_on_target(tmp_path):
     assert row["group"] == "still held"
     assert [e.split()[0] for e in row["events"]] == ["grasp"]
     assert max(row["offset_from_expert_mm"].values()) == 0.0
+    assert row["grasp_offset"] == {"xyz_mm": [0.0, 0.0, 0.0], "rot_deg": 0.0}
+    record = dict(_record(3, None, None), success=True)
+    assert report.describe("pick_and_lift", record, tmp_path / "ep.mcap")["group"] == "succeeded"
