@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 import pytax
+from taxpolicy.diagnose import pose_error
 
 
 def _final_objects(ep: pytax.Episode) -> dict[str, np.ndarray]:
@@ -87,11 +88,8 @@ def _grasp_offset(ep: pytax.Episode, expert: pytax.Episode, phase: int) -> dict[
         return None
     want, got = np.asarray(expert.actions[phase]["pose"]), np.asarray(closing[0]["pose"])
     local = want[:3, :3].T @ (got[:3, 3] - want[:3, 3])
-    cos = np.clip((np.trace(want[:3, :3].T @ got[:3, :3]) - 1.0) / 2.0, -1.0, 1.0)
-    return {
-        "xyz_mm": [round(float(v) * 1000, 1) for v in local],
-        "rot_deg": round(float(np.degrees(np.arccos(cos))), 1),
-    }
+    rot, _, _ = pose_error(got, want, 1)
+    return {"xyz_mm": [round(float(v) * 1000, 1) for v in local], "rot_deg": round(rot, 1)}
 
 
 def _grasp_summary(rows: list[dict[str, Any]]) -> list[str]:

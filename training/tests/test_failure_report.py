@@ -46,7 +46,8 @@ def test_a_grasp_beside_the_block_reads_as_never_grasped(tmp_path):
     # Measured 375 mm and 0.0 mm (the sim is deterministic); bounds 3.7x and 1 mm away.
     assert row["offset_from_expert_mm"]["pick_and_lift_target"] > 100
     assert row["offset_from_expert_mm"]["stack_blocks_distractor0"] < 1
-    # The first grasp is the expert's moved 15 cm: a pure offset, measured in the expert's hand frame.
+    # The first grasp is the expert's moved 15 cm: a pure offset, measured in the expert's hand frame
+    # (commanded poses, so exact up to the report's 0.1 mm rounding: 149.99 mm, 0.0 deg).
     assert np.linalg.norm(row["grasp_offset"]["xyz_mm"]) == pytest.approx(150, abs=0.2)
     assert row["grasp_offset"]["rot_deg"] < 0.1
 

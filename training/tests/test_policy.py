@@ -37,7 +37,9 @@ def test_env_label_kinds_match_the_episode(episode):
 
 def test_obs_reports_what_the_fingers_closed_on():
     # Open at home; closed on the cube after pick_and_lift's grasp; closed on nothing after
-    # push_button's first keyframe, which closes the empty gripper.
+    # push_button's first keyframe, which closes the empty gripper. Measured (the sim is
+    # deterministic): 0.04 / 0.04 m at home, 51.9 mm summed on the cube (bounds 10-80 mm, 5x and
+    # 1.5x away), 1.2e-7 m on nothing (bound 2 mm).
     env = pytax.Env("pick_and_lift", image_size=IMG)
     obs, _ = env.reset(seed=3)
     np.testing.assert_allclose(obs["finger_positions"], [0.04, 0.04], atol=1e-3)

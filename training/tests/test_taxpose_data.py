@@ -114,6 +114,7 @@ def test_start_drift_moves_the_action_of_later_phases_only():
     np.testing.assert_array_equal(aug["anchor_points"], later["anchor_points"])
     np.testing.assert_allclose(aug["T_next"], later["T_next"], atol=1e-12)
     np.testing.assert_allclose(aug["T_gt"] @ aug["T_action"], later["T_next"], atol=1e-9)
+    # Drawn from U(0, rot_max) and U(0, trans_max): the bounds are the sampling ranges, not measured.
     angle = np.degrees(np.arccos(np.clip((np.trace(aug["T0"][:3, :3]) - 1) / 2, -1, 1)))
     moved = np.linalg.norm(aug["action_points"].mean(0) - later["action_points"].mean(0))
     assert 0 < angle <= np.degrees(0.26) + 1e-6 and 0 < moved <= 0.03 + 1e-6
