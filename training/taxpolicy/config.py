@@ -94,6 +94,10 @@ class TrainConfig:
     augmentation: str = "yaw"
     action_rot_max: float = 3.141592653589793  # se3: rotation angle up to this, random axis
     translation_max: float = 0.5  # metres, random direction, magnitude U(0, max)
+    # Phases the augmentation applies to (empty: every phase it covers) and the chance it applies
+    # to one sample; the rest train on the recorded start.
+    augment_phases: tuple[int, ...] = ()
+    augment_prob: float = 1.0
     displace_weight: float = 1.0
     corr_weight: float = 1.0
     consistency_weight: float = 0.1

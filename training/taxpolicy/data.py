@@ -273,6 +273,8 @@ def augment_sample(
     augmentation: str = "se3",
     rot_max: float = np.pi,
     trans_max: float = 0.5,
+    phases: Sequence[int] = (),
+    prob: float = 1.0,
 ) -> dict[str, np.ndarray]:
     """Apply T0 to the action cloud and T1 to the anchor cloud; update the target and poses, the
     target re-chosen among the sample's symmetric goals (module docstring).
@@ -281,9 +283,17 @@ def augment_sample(
     see at evaluation; the anchor and so the goal stay where they are) or ``start_drift`` (the
     action alone moved by a small rotation about any axis and a translation, in every phase but
     the first: the first starts at home in every episode, the later ones where a prediction
-    ended, off in any direction)."""
-    first = int(sample.get("phase_index", 0)) == 0
-    if augmentation == "none" or (augmentation == "start_drift" and first):
+    ended, off in any direction). A non-empty ``phases`` limits it to those phase indices, and
+    ``prob`` < 1 leaves the other samples as recorded."""
+    phase = int(sample.get("phase_index", 0))
+    skip = (
+        augmentation == "none"
+        or (augmentation == "start_drift" and phase == 0)
+        or (len(phases) > 0 and phase not in phases)
+        # Drawn only when needed, so prob = 1 keeps the random stream of earlier runs.
+        or (prob < 1.0 and rng.uniform() >= prob)
+    )
+    if skip:
         return dict(sample, T_gt=sample["T_star"])
     action_kind = {"se3": "se3", "drift": "small_yaw", "start_drift": "se3"}.get(augmentation, "yaw")
     anchor_kind = "none" if augmentation in ("drift", "start_drift") else "yaw"
@@ -319,11 +329,16 @@ class KeyframeDataset(torch.utils.data.Dataset):
         seed: int = 0,
         rot_max: float = np.pi,
         trans_max: float = 0.5,
+        phases: Sequence[int] = (),
+        prob: float = 1.0,
     ) -> None:
         if augmentation not in AUGMENTATIONS:
             raise ValueError(f"unknown augmentation {augmentation!r}")
+        if not 0.0 <= prob <= 1.0:
+            raise ValueError(f"augmentation probability must be in [0, 1], got {prob}")
         self.arrays, self.augmentation, self.seed = arrays, augmentation, seed
         self.rot_max, self.trans_max = rot_max, trans_max
+        self.phases, self.prob = tuple(int(p) for p in phases), prob
         self.epoch = 0
 
     def __len__(self) -> int:
@@ -333,7 +348,9 @@ class KeyframeDataset(torch.utils.data.Dataset):
         return {k: v[i] for k, v in self.arrays.items()}
 
     def item(self, i: int, rng: np.random.Generator) -> dict[str, Any]:
-        s = augment_sample(self.raw(i), rng, self.augmentation, self.rot_max, self.trans_max)
+        s = augment_sample(
+            self.raw(i), rng, self.augmentation, self.rot_max, self.trans_max, self.phases, self.prob
+        )
         out: dict[str, Any] = {
             k: torch.from_numpy(np.ascontiguousarray(s[k], np.float32))
             for k in ("action_points", "anchor_points", "action_rgb", "anchor_rgb")

@@ -226,7 +226,13 @@ def train(
     core = model.module if distributed else model
 
     ds = KeyframeDataset(
-        arrays_train, tcfg.augmentation, tcfg.seed, tcfg.action_rot_max, tcfg.translation_max
+        arrays_train,
+        tcfg.augmentation,
+        tcfg.seed,
+        tcfg.action_rot_max,
+        tcfg.translation_max,
+        tcfg.augment_phases,
+        tcfg.augment_prob,
     )
     phase_ids = sorted(int(p) for p in np.unique(arrays_val["phase_index"])) if arrays_val is not None else []
     per_phase = ("rot_deg", "trans_mm", "rot_deg_folded")
@@ -379,6 +385,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--augmentation", choices=list(AUGMENTATIONS), default=None)
     p.add_argument("--rot-max", type=float, default=None, help="augmentation rotation bound (rad)")
     p.add_argument("--trans-max", type=float, default=None, help="augmentation translation bound (m)")
+    p.add_argument(
+        "--augment-phases", type=int, nargs="+", default=None, help="phase indices to augment (default: all)"
+    )
+    p.add_argument("--augment-prob", type=float, default=None, help="chance a sample is augmented")
     p.add_argument("--rgb", action="store_true", help="late RGB fusion")
     p.add_argument(
         "--label-budget",
@@ -407,6 +417,10 @@ def _cmd(args: argparse.Namespace) -> int:
         config.train.action_rot_max = args.rot_max
     if args.trans_max is not None:
         config.train.translation_max = args.trans_max
+    if args.augment_phases is not None:
+        config.train.augment_phases = tuple(args.augment_phases)
+    if args.augment_prob is not None:
+        config.train.augment_prob = args.augment_prob
     if args.rgb:
         config.model.use_rgb = True
     if args.label_budget is not None:

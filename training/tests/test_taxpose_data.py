@@ -120,6 +120,24 @@ def test_start_drift_moves_the_action_of_later_phases_only():
     assert 0 < angle <= np.degrees(0.26) + 1e-6 and 0 < moved <= 0.03 + 1e-6
 
 
+def test_augmentation_limited_to_phases_and_probability():
+    arr = preprocess_samples(synthetic_samples(1, seed=2), DataConfig(n_points=64))
+    later = {k: v[1] for k, v in arr.items()}
+    rng = np.random.default_rng(4)
+    other = augment_sample(later, rng, "start_drift", 0.26, 0.03, phases=(2,))
+    np.testing.assert_array_equal(other["action_points"], later["action_points"])
+    moved = augment_sample(later, rng, "start_drift", 0.26, 0.03, phases=(1,))
+    assert not np.array_equal(moved["action_points"], later["action_points"])
+    draws = [augment_sample(later, rng, "start_drift", 0.26, 0.03, prob=0.5) for _ in range(200)]
+    n_moved = sum(not np.array_equal(d["action_points"], later["action_points"]) for d in draws)
+    # Binomial(200, 0.5): mean 100, sd 7.1; the bounds are 5.6 sd away.
+    assert 60 <= n_moved <= 140
+    ds = KeyframeDataset(arr, "start_drift", seed=0, prob=0.0)
+    np.testing.assert_array_equal(ds[1]["action_points"].numpy(), later["action_points"])
+    with pytest.raises(ValueError, match="probability"):
+        KeyframeDataset(arr, "start_drift", prob=1.5)
+
+
 def test_dataset_batches_are_deterministic():
     arr = preprocess_samples(synthetic_samples(1, seed=3), DataConfig(n_points=32))
     ds = KeyframeDataset(arr, "se3", seed=0)
