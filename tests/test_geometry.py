@@ -40,6 +40,15 @@ def test_procrustes_batch_matches_single():
         np.testing.assert_allclose(out[i], pytax.procrustes(src[i], dst[i], w[i]), atol=1e-12)
     with pytest.raises(ValueError, match="problem 0"):
         pytax.procrustes_batch(np.zeros((2, 5, 3)), np.zeros((2, 5, 3)))
+    # Strided, reversed and float32 views are read as the arrays they show, not as their buffers.
+    strided = pytax.procrustes_batch(src[::2], dst[::2], w[::2])
+    np.testing.assert_array_equal(strided, out[::2])
+    rev = pytax.procrustes_batch(src[:, ::-1], dst[:, ::-1], w[:, ::-1])
+    np.testing.assert_allclose(rev, out, atol=1e-12)
+    f32 = pytax.procrustes_batch(src.astype(np.float32), dst.astype(np.float32), w)
+    np.testing.assert_allclose(f32, out, atol=1e-5)
+    with pytest.raises(ValueError, match="weights must have shape"):
+        pytax.procrustes_batch(src, dst, w[:, :5])
 
 
 @pytest.mark.parametrize(

@@ -55,31 +55,28 @@ pub fn procrustes_batch<'py>(
             )));
         }
         let (b, n) = (s.shape()[0], s.shape()[1]);
-        let flat = |a: numpy::ndarray::ArrayView3<'_, f64>| -> Vec<[f64; 3]> {
-            a.as_standard_layout()
-                .as_slice()
-                .map(|x| x.as_chunks::<3>().0.to_vec())
-                .unwrap_or_default()
-        };
-        let (fs, fd) = (flat(s), flat(d));
-        let w: Option<Vec<f64>> = match &weights {
-            Some(w) => {
-                let w = w.as_array();
-                if w.shape() != [b, n] {
-                    return Err(value_err(format!(
-                        "weights must have shape ({b}, {n}), got {:?}",
-                        w.shape()
-                    )));
-                }
-                Some(w.iter().copied().collect())
-            }
-            None => None,
-        };
         if b == 0 {
             return Ok(Array3::<f64>::zeros((0, 4, 4)).into_pyarray(py));
         }
+        // C-contiguous input (the usual case) is read in place; anything else is copied once.
+        let (s, d) = (s.as_standard_layout(), d.as_standard_layout());
+        let w_view = weights.as_ref().map(|w| w.as_array());
+        let w = w_view.as_ref().map(|w| w.as_standard_layout());
+        if let Some(w) = &w {
+            if w.shape() != [b, n] {
+                return Err(value_err(format!(
+                    "weights must have shape ({b}, {n}), got {:?}",
+                    w.shape()
+                )));
+            }
+        }
+        let (fs, fd) = (
+            s.as_slice().map(as_points).unwrap_or_default(),
+            d.as_slice().map(as_points).unwrap_or_default(),
+        );
+        let fw = w.as_ref().and_then(|w| w.as_slice());
         let results = py
-            .detach(|| core::procrustes_batch_flat(&fs, &fd, w.as_deref(), n))
+            .detach(|| core::procrustes_batch_flat(fs, fd, fw, n))
             .map_err(core_err)?;
         let mut out = Array3::<f64>::zeros((b, 4, 4));
         for (i, r) in results.into_iter().enumerate() {
@@ -94,6 +91,10 @@ pub fn procrustes_batch<'py>(
         }
         Ok(out.into_pyarray(py))
     })
+}
+
+fn as_points(a: &[f64]) -> &[[f64; 3]] {
+    a.as_chunks::<3>().0
 }
 
 /// TAX-Pose's two-way weighted SVD (`dualflow2pose`) -> (4, 4).

@@ -1,8 +1,9 @@
 //! Weighted Procrustes (Kabsch/Umeyama without scale) and the two-way weighted solve of
 //! TAX-Pose, in f64, reflection-safe.
 //!
-//! The cross-covariance is accumulated in f64 around the weighted centroids (two passes, for
-//! accuracy on clouds far from the origin) and decomposed with nalgebra's fixed-size 3x3 SVD.
+//! The cross-covariance is accumulated in f64 in one pass of moments about the first point pair
+//! (accurate for clouds far from the origin, with a checked two-pass fallback) and decomposed
+//! with nalgebra's fixed-size 3x3 SVD.
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
@@ -178,7 +179,11 @@ fn weighted_mean(p: &[Vector3<f64>], w: &[f64]) -> Vector3<f64> {
         .fold(Vector3::zeros(), |acc, (q, &wi)| acc + wi * q)
 }
 
-/// Weighted cross-covariance `sum w (s - s̄)(d - d̄)^T` with both centroids.
+/// Weighted cross-covariance `sum w (s - s̄)(d - d̄)^T / sum w` with both centroids.
+///
+/// One pass of raw moments taken about the first pair of points, which keeps the cancellation
+/// small for clouds far from the origin; any non-finite moment (bad input or overflow) falls back
+/// to the checked two-pass form, which also names the error.
 fn weighted_covariance<T: Copy + Into<f64>>(
     src: &[[T; 3]],
     dst: &[[T; 3]],
@@ -188,6 +193,52 @@ fn weighted_covariance<T: Copy + Into<f64>>(
     if let Some(w) = weights {
         check_len("weights vs points", w.len(), src.len())?;
     }
+    let v = |p: &[T; 3]| [p[0].into(), p[1].into(), p[2].into()];
+    let (Some(s0), Some(d0)) = (src.first().map(v), dst.first().map(v)) else {
+        return two_pass_covariance(src, dst, weights);
+    };
+    let (mut wsum, mut wmin, mut positive) = (0.0, f64::INFINITY, 0usize);
+    let (mut ms, mut md, mut msd) = ([0.0f64; 3], [0.0f64; 3], [0.0f64; 9]);
+    let mut add = |wi: f64, a: [f64; 3], b: [f64; 3]| {
+        let s = [a[0] - s0[0], a[1] - s0[1], a[2] - s0[2]];
+        let d = [b[0] - d0[0], b[1] - d0[1], b[2] - d0[2]];
+        wsum += wi;
+        wmin = wmin.min(wi);
+        positive += usize::from(wi > 0.0);
+        for r in 0..3 {
+            let ws = wi * s[r];
+            ms[r] += ws;
+            md[r] += wi * d[r];
+            for c in 0..3 {
+                msd[3 * r + c] += ws * d[c];
+            }
+        }
+    };
+    let pairs = src.iter().zip(dst);
+    match weights {
+        Some(w) => pairs
+            .zip(w)
+            .for_each(|((a, b), &wi)| add(wi.into(), v(a), v(b))),
+        None => pairs.for_each(|(a, b)| add(1.0, v(a), v(b))),
+    }
+    let finite = wsum.is_finite() && ms.iter().chain(&md).chain(&msd).all(|x| x.is_finite());
+    if !finite || wmin < 0.0 || positive < 3 {
+        return two_pass_covariance(src, dst, weights);
+    }
+    let cs = Vector3::from(ms) / wsum;
+    let cd = Vector3::from(md) / wsum;
+    // msd is row-major (r = src axis, c = dst axis); from_row_slice keeps that layout.
+    let h = Matrix3::from_row_slice(&msd) / wsum - cs * cd.transpose();
+    Ok((h, Vector3::from(s0) + cs, Vector3::from(d0) + cd))
+}
+
+/// The reference form of [`weighted_covariance`]: validates every input, then accumulates about
+/// the weighted centroids.
+fn two_pass_covariance<T: Copy + Into<f64>>(
+    src: &[[T; 3]],
+    dst: &[[T; 3]],
+    weights: Option<&[T]>,
+) -> Result<(Matrix3<f64>, Vector3<f64>, Vector3<f64>)> {
     let w_at = |i: usize| weights.map_or(1.0, |w| w[i].into());
     let v = |p: &[T; 3]| Vector3::new(p[0].into(), p[1].into(), p[2].into());
 
@@ -218,6 +269,9 @@ fn weighted_covariance<T: Copy + Into<f64>>(
         return Err(CoreError::Degenerate(format!(
             "need at least 3 points with positive weight, got {positive}"
         )));
+    }
+    if !(wsum.is_finite() && cs.iter().chain(cd.iter()).all(|c| c.is_finite())) {
+        return Err(CoreError::NonFinite("procrustes moments (input too large)"));
     }
     cs /= wsum;
     cd /= wsum;

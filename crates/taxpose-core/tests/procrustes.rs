@@ -164,6 +164,30 @@ fn float32_input_works() {
 }
 
 #[test]
+fn clouds_far_from_the_origin_keep_full_accuracy() {
+    // A 10 cm cloud 2 km from the origin: moments about the origin would cancel ~13 digits.
+    let truth = Isometry3::new(
+        Vector3::new(0.01, -0.02, 0.03),
+        Vector3::new(0.2, -0.1, 0.3),
+    );
+    let src: Vec<[f64; 3]> = (0..64)
+        .map(|i| {
+            let f = i as f64;
+            [
+                1500.0 + 0.1 * (f * 0.9).sin(),
+                -1200.0 + 0.1 * (f * 0.4).cos(),
+                700.0 + 0.1 * (f * 1.3).sin(),
+            ]
+        })
+        .collect();
+    let dst = apply(&truth, &src);
+    let est = procrustes(&src, &dst, None).unwrap();
+    // Measured 7.4e-14 rad and 1.4e-10 m (that rotation error times 2 km); bounds ~100x above.
+    assert!(rotation_error(&est, &truth) < 1e-11);
+    assert!(translation_error(&est, &truth) < 1e-8);
+}
+
+#[test]
 fn batch_equals_single() {
     let truths: Vec<Isometry3<f64>> = (0..16)
         .map(|i| {
