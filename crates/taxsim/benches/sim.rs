@@ -10,6 +10,7 @@ use nalgebra::Isometry3;
 use planner::robot::HOME;
 use taxsim::camera::{default_cameras, render_all};
 use taxsim::scene::{cuboid, table, BodyKind, ObjectSpec, Part, TABLE_TOP_Z};
+use taxsim::tracking::reference;
 use taxsim::{run_expert, Env, EnvConfig, PhysicsSettings, Sim};
 
 fn scene() -> Vec<ObjectSpec> {
@@ -26,16 +27,14 @@ fn scene() -> Vec<ObjectSpec> {
     objs
 }
 
-/// Reference of the anchors: +-0.3 rad, 0.5 Hz, phase 0.7 i around the home pose.
-fn reference(t: f64) -> ([f64; 7], [f64; 7]) {
-    let w = std::f64::consts::TAU * 0.5;
-    let q = std::array::from_fn(|i| HOME[i] + 0.3 * (w * t + 0.7 * i as f64).sin());
-    let qd = std::array::from_fn(|i| 0.3 * w * (w * t + 0.7 * i as f64).cos());
-    (q, qd)
-}
-
 fn tracking(c: &mut Criterion) {
     let mut sim = Sim::new(&scene(), &HOME, PhysicsSettings::default()).unwrap();
+    let converged = PhysicsSettings {
+        pgs_iterations: 8,
+        ..PhysicsSettings::default()
+    };
+    let mut sim8 = Sim::new(&scene(), &HOME, converged).unwrap();
+    let mut t8 = 0.0;
     let dt = sim.settings.dt;
     let mut t = 0.0;
     // Warm-up second, then measure the error against the post-step reference.
@@ -69,6 +68,15 @@ fn tracking(c: &mut Criterion) {
             sim.set_arm_targets(&q, &qd);
             sim.step();
             t += dt;
+        })
+    });
+    // The setting that keeps every joint under 0.5 mrad (examples/tracking.rs).
+    c.bench_function("physics_step_panda_3_cubes_240hz_pgs8", |b| {
+        b.iter(|| {
+            let (q, qd) = reference(t8);
+            sim8.set_arm_targets(&q, &qd);
+            sim8.step();
+            t8 += dt;
         })
     });
 }

@@ -1,40 +1,32 @@
 //! Joint tracking error of the sinusoid reference of the PyBullet/MuJoCo anchors, per joint.
-use planner::robot::HOME;
+//! `cargo run -p taxsim --release --example tracking -- [PGS_ITERATIONS]` (default: the
+//! default physics settings').
 use taxsim::scene::table;
-use taxsim::{PhysicsSettings, Sim};
+use taxsim::tracking::max_tracking_error;
+use taxsim::PhysicsSettings;
 
 fn main() {
-    let mut sim = Sim::new(&[table()], &HOME, PhysicsSettings::default()).unwrap();
-    let w = std::f64::consts::TAU * 0.5;
-    let r = |t: f64| -> ([f64; 7], [f64; 7]) {
-        (
-            std::array::from_fn(|i| HOME[i] + 0.3 * (w * t + 0.7 * i as f64).sin()),
-            std::array::from_fn(|i| 0.3 * w * (w * t + 0.7 * i as f64).cos()),
-        )
-    };
-    let dt = sim.settings.dt;
-    let mut t = 0.0;
-    let mut max = [0.0f64; 7];
-    let mut worst = (0.0, 0usize);
-    for step in 0..4800 {
-        let (q, qd) = r(t);
-        sim.set_arm_targets(&q, &qd);
-        sim.step();
-        t += dt;
-        let (qr, _) = r(t);
-        for (j, (a, b)) in sim.joint_positions().iter().zip(qr).enumerate() {
-            let e = (a - b).abs();
-            if step >= 960 {
-                max[j] = max[j].max(e);
-                if e > worst.0 {
-                    worst = (e, step);
-                }
+    let mut settings = PhysicsSettings::default();
+    if let Some(arg) = std::env::args().nth(1) {
+        match arg.parse() {
+            Ok(n) => settings.pgs_iterations = n,
+            Err(_) => {
+                eprintln!("usage: tracking [PGS_ITERATIONS], got {arg:?}");
+                std::process::exit(2);
             }
         }
     }
+    // 20 s of the reference; the first 4 s are a warm-up.
+    let max = match max_tracking_error(&[table()], settings, 4800, 960) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("tracking: {e}");
+            std::process::exit(1);
+        }
+    };
+    println!("Gauss-Seidel sweeps: {}", settings.pgs_iterations);
     println!(
         "max error per joint (mrad): {:?}",
         max.map(|e| (e * 1e4).round() / 10.0)
     );
-    println!("worst {:.3} mrad at step {}", worst.0 * 1e3, worst.1);
 }

@@ -20,6 +20,7 @@ pub mod scene;
 pub mod sensors;
 pub mod task;
 pub mod tasks;
+pub mod tracking;
 pub mod world;
 
 pub use env::{run_expert, Env, EnvConfig, StepInfo};

@@ -10,6 +10,10 @@ pub struct PhysicsSettings {
     /// Physics steps per recorded control frame (12 x 1/240 s = 20 Hz control, as RLBench).
     pub substeps: usize,
     pub solver_iterations: usize,
+    /// Gauss-Seidel sweeps per solver iteration. The seven arm motors are coupled through the
+    /// arm's mass matrix; one sweep leaves joint 1, which carries the whole arm, lagging the
+    /// reference by 2 mrad.
+    pub pgs_iterations: usize,
     /// Acceleration-based joint motor gains (1/s^2, 1/s).
     pub motor_stiffness: f64,
     pub motor_damping: f64,
@@ -31,6 +35,7 @@ impl Default for PhysicsSettings {
             dt: 1.0 / 240.0,
             substeps: 12,
             solver_iterations: 1,
+            pgs_iterations: 1,
             motor_stiffness: 1e6,
             motor_damping: 2000.0,
             finger_force: 20.0,

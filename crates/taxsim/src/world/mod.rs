@@ -74,6 +74,7 @@ impl Sim {
         physics.gravity = rapier3d::math::Vector::new(0.0, 0.0, -9.81);
         physics.integration_parameters.dt = settings.dt as f32;
         physics.integration_parameters.num_solver_iterations = settings.solver_iterations.max(1);
+        physics.integration_parameters.num_internal_pgs_iterations = settings.pgs_iterations.max(1);
         physics
             .integration_parameters
             .contact_softness
