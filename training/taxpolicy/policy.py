@@ -16,7 +16,9 @@ Execution heuristics (reference/taxpose-facts.md section 4), each switchable in 
   ``action_repeats=0``.
 * ``max_attempts`` (20) prediction/motion attempts per phase; after a failed attempt the phase is
   re-predicted from the current observation and, with ``jitter``, the target translation gets
-  N(0, ``jitter_sigma`` = 1 cm) noise per axis (the authors' ``add_random_jitter``).
+  N(0, ``jitter_sigma`` = 1 cm) noise per axis (the authors' ``add_random_jitter``). When nothing
+  moved in the failed attempt, the observation is unchanged and so is the prediction: with
+  ``reuse_unchanged_prediction`` it is taken over instead of computed again.
 * ``z_offset_waypoint``: when the gripper holds an object and collisions are checked, first go to the
   target raised by this much (world z), then to the target. 0 (the default) leaves it to the Env: its
   motion planner already inserts the paper's post-grasp z-offset waypoint (0.1 m) and its own goal
@@ -55,6 +57,11 @@ class PolicyConfig:
     # The planner's own heuristics: goal perturbation after a planning failure (on with
     # ``jitter``) and its post-grasp z-offset waypoint (m above the goal; 0 disables).
     planner_z_offset: float = 0.1
+    # Reuse the last prediction when the failed attempt before left the scene untouched (every
+    # step failed to plan, so nothing moved and the observation is the same). Exact for a
+    # predictor that is a function of its observation, as the model (seed-0 down-sampling) and
+    # the oracle are; off re-runs the predictor on every attempt.
+    reuse_unchanged_prediction: bool = True
     gripper_only: bool = False
     wrist_camera: bool = True
     image_size: int = 128
@@ -257,17 +264,19 @@ class TaxPolicy:
             last_reason, last_detail = "motion_planning_failure", None
             holding = not grip and k > 0 and not aux[k - 1][0]
             res.attempts.append(0)
+            t_hat: np.ndarray | None = None
             for attempt in range(max(1, cfg.max_attempts)):
                 res.attempts[k] += 1
-                tp = time.perf_counter()
-                try:
-                    objects = phases[k]["action_objects"]
-                    clouds = split_observation(obs, label_map, k, objects, cfg.gripper_only)
-                    t_hat = np.asarray(self.predictor(clouds, k, obs), np.float64)
-                except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
+                if t_hat is None or not cfg.reuse_unchanged_prediction:
+                    tp = time.perf_counter()
+                    try:
+                        objects = phases[k]["action_objects"]
+                        clouds = split_observation(obs, label_map, k, objects, cfg.gripper_only)
+                        t_hat = np.asarray(self.predictor(clouds, k, obs), np.float64)
+                    except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
+                        res.predict_s += time.perf_counter() - tp
+                        return fail(k, "prediction_failure", str(exc))
                     res.predict_s += time.perf_counter() - tp
-                    return fail(k, "prediction_failure", str(exc))
-                res.predict_s += time.perf_counter() - tp
                 target = t_hat @ np.asarray(obs["gripper_pose"], np.float64)
                 if not np.all(np.isfinite(target)):
                     return fail(k, "prediction_failure", "non-finite prediction")
@@ -276,14 +285,19 @@ class TaxPolicy:
                     target[:3, 3] += rng.normal(0.0, cfg.jitter_sigma, 3)
                 info: Mapping[str, Any] = {}
                 reward, terminated, truncated = 0.0, False, False
+                moved = False
                 if cfg.z_offset_waypoint > 0 and holding and not ignore:
                     raised = target.copy()
                     raised[2, 3] += cfg.z_offset_waypoint
                     obs, reward, terminated, truncated, info = self._step(env, raised, grip, ignore)
+                    moved |= not info.get("failure")
                     res.steps += 1
                 if not info.get("failure") and not (terminated or truncated):
                     obs, reward, terminated, truncated, info = self._step(env, target, grip, ignore)
+                    moved |= not info.get("failure")
                     res.steps += 1
+                if moved:
+                    t_hat = None
                 if info.get("success") or reward >= 1.0:
                     res.success, res.phases_completed = True, k + 1
                     res.wall_s = time.perf_counter() - t0

@@ -174,6 +174,31 @@ def test_jitter_switch_and_failure_reasons(jitter):
     assert all(moved) if jitter else not any(moved)
 
 
+class CountingFarPredictor(FarPredictor):
+    def __init__(self):
+        self.calls = 0
+
+    def __call__(self, clouds, phase_index, obs):
+        self.calls += 1
+        return super().__call__(clouds, phase_index, obs)
+
+
+def test_a_failed_attempt_that_moved_nothing_reuses_its_prediction():
+    calls, poses = [], []
+    for reuse in (True, False):
+        cfg = PolicyConfig(image_size=IMG, max_attempts=5, reuse_unchanged_prediction=reuse)
+        env = CountingEnv(make_env("reach_target", cfg))
+        pred = CountingFarPredictor()
+        r = TaxPolicy(pred, cfg).rollout(env, eval_seeds(1)[0])
+        assert r.attempts == [5] and len(env.poses) == 5
+        calls.append(pred.calls)
+        poses.append(np.stack(env.poses))
+    # Every plan failed, so the arm never moved: one prediction serves all five attempts, and the
+    # jittered targets are the ones re-predicting gives.
+    assert calls == [1, 5]
+    np.testing.assert_array_equal(poses[0], poses[1])
+
+
 def test_no_retries_means_one_attempt():
     cfg = PolicyConfig(image_size=IMG, max_attempts=1)
     env = CountingEnv(make_env("reach_target", cfg))
