@@ -24,7 +24,7 @@ use planner::robot::HOME;
 use planner::PlanFailure;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use taxpose_core::{Action, Event, Frame, KeyframeParams, PhaseSpec};
+use taxpose_core::{Action, Event, Frame, KeyframeParams, Observation, PhaseSpec};
 
 pub use self::execution::stretch_to_period;
 pub use self::expert::run_expert;
@@ -143,6 +143,9 @@ pub struct Env {
     since_frame: usize,
     /// Planning calls since reset; seeds each call so replays plan identically.
     plan_calls: u64,
+    /// The latest frame's observation with its images, once rendered: a step whose planning
+    /// failed records no frame, and the policy's next attempt observes the same scene again.
+    observed: Option<(usize, Observation)>,
 }
 
 impl Env {
@@ -166,6 +169,7 @@ impl Env {
             events: Vec::new(),
             since_frame: 0,
             plan_calls: 0,
+            observed: None,
         })
     }
 
@@ -220,6 +224,7 @@ impl Env {
                     self.seed = seed;
                     self.frames.clear();
                     self.snapshots.clear();
+                    self.observed = None;
                     self.actions.clear();
                     self.progress = SuccessProgress::default();
                     self.success = false;

@@ -59,13 +59,26 @@ impl Env {
         })
     }
 
-    /// The live observation: the latest frame with its rendering.
-    pub fn observe(&self, with_images: bool) -> SimResult<(Frame, Observation)> {
+    /// The live observation: the latest frame with its rendering. Rendered once per frame:
+    /// observing again before anything moved returns the same observation.
+    pub fn observe(&mut self, with_images: bool) -> SimResult<(Frame, Observation)> {
         let i = self
             .frames
             .len()
             .checked_sub(1)
             .ok_or_else(|| SimError::Episode("call reset first".into()))?;
-        Ok((self.frames[i].clone(), self.render_frame(i, with_images)?))
+        let obs = match &self.observed {
+            Some((j, obs)) if *j == i => obs,
+            _ => &self.observed.insert((i, self.render_frame(i, true)?)).1,
+        };
+        let obs = Observation {
+            cloud: obs.cloud.clone(),
+            images: if with_images {
+                obs.images.clone()
+            } else {
+                Vec::new()
+            },
+        };
+        Ok((self.frames[i].clone(), obs))
     }
 }
