@@ -1,9 +1,9 @@
 //! Simulator benchmarks: physics steps per second of the Panda plus three cubes at 240 Hz under
-//! sinusoidal motor control (the PyBullet and MuJoCo anchors' scenario) with the tracking error
-//! it keeps, rendering of the five cameras, and seconds per expert demonstration.
+//! sinusoidal motor control (the PyBullet and MuJoCo anchors' scenario; `examples/tracking.rs`
+//! gives the tracking error it keeps), rendering of the five cameras, and seconds per expert
+//! demonstration.
 
 use std::hint::black_box;
-use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Isometry3;
@@ -27,42 +27,13 @@ fn scene() -> Vec<ObjectSpec> {
     objs
 }
 
-fn tracking(c: &mut Criterion) {
-    let mut sim = Sim::new(&scene(), &HOME, PhysicsSettings::default()).unwrap();
-    let converged = PhysicsSettings {
-        pgs_iterations: 8,
-        ..PhysicsSettings::default()
-    };
-    let mut sim8 = Sim::new(&scene(), &HOME, converged).unwrap();
-    let mut t8 = 0.0;
+/// Physics steps under the anchors' reference, one motor target per step. The tracking error
+/// they keep is `examples/tracking.rs`'s figure.
+fn bench_steps(c: &mut Criterion, name: &str, settings: PhysicsSettings) {
+    let mut sim = Sim::new(&scene(), &HOME, settings).unwrap();
     let dt = sim.settings.dt;
     let mut t = 0.0;
-    // Warm-up second, then measure the error against the post-step reference.
-    let mut max_err = 0.0f64;
-    let mut sq = 0.0;
-    let mut n = 0usize;
-    let t0 = Instant::now();
-    for step in 0..2400 * 3 {
-        let (q, qd) = reference(t);
-        sim.set_arm_targets(&q, &qd);
-        sim.step();
-        t += dt;
-        if step >= 240 {
-            let (qr, _) = reference(t);
-            for (a, b) in sim.joint_positions().iter().zip(qr) {
-                max_err = max_err.max((a - b).abs());
-                sq += (a - b).powi(2);
-                n += 1;
-            }
-        }
-    }
-    let rate = 7200.0 / t0.elapsed().as_secs_f64();
-    println!(
-        "tracking: {rate:.0} steps/s incl. error bookkeeping; max error {:.3} mrad, RMS {:.3} mrad",
-        max_err * 1e3,
-        (sq / n as f64).sqrt() * 1e3
-    );
-    c.bench_function("physics_step_panda_3_cubes_240hz", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| {
             let (q, qd) = reference(t);
             sim.set_arm_targets(&q, &qd);
@@ -70,15 +41,20 @@ fn tracking(c: &mut Criterion) {
             t += dt;
         })
     });
-    // The setting that keeps every joint under 0.5 mrad (examples/tracking.rs).
-    c.bench_function("physics_step_panda_3_cubes_240hz_pgs8", |b| {
-        b.iter(|| {
-            let (q, qd) = reference(t8);
-            sim8.set_arm_targets(&q, &qd);
-            sim8.step();
-            t8 += dt;
-        })
-    });
+}
+
+fn physics(c: &mut Criterion) {
+    bench_steps(
+        c,
+        "physics_step_panda_3_cubes_240hz",
+        PhysicsSettings::default(),
+    );
+    // The setting that keeps every joint under 0.5 mrad.
+    let converged = PhysicsSettings {
+        pgs_iterations: 8,
+        ..PhysicsSettings::default()
+    };
+    bench_steps(c, "physics_step_panda_3_cubes_240hz_pgs8", converged);
 }
 
 fn rendering(c: &mut Criterion) {
@@ -106,5 +82,5 @@ fn demos(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, tracking, rendering, demos);
+criterion_group!(benches, physics, rendering, demos);
 criterion_main!(benches);
