@@ -276,10 +276,13 @@ def evaluate_checkpoint(
     wall = time.perf_counter() - t0
     summary = summarize(task, results, phases, config, seed, ckpt or "oracle")
     steps = sum(r.steps for r in results)
+    predict_s = sum(r.predict_s for r in results)
     timing = {
         "wall_s": wall,
         "episodes_per_min": 60 * len(results) / wall if wall > 0 else 0.0,
-        "predict_ms_per_step": 1000 * sum(r.predict_s for r in results) / max(1, steps),
+        # Per step, attempts that reused a prediction included; per prediction actually made.
+        "predict_ms_per_step": 1000 * predict_s / max(1, steps),
+        "predict_ms_per_prediction": 1000 * predict_s / max(1, sum(r.predictions for r in results)),
         "rss_mb": rss,
     }
     return summary, timing
@@ -389,7 +392,7 @@ def _cmd(args: argparse.Namespace) -> int:
     print(format_summary(summary))
     print(
         f"  {timing['wall_s']:.1f} s, {timing['episodes_per_min']:.1f} episodes/min, "
-        f"{timing['predict_ms_per_step']:.1f} ms prediction per step -> {args.out}"
+        f"{timing['predict_ms_per_prediction']:.1f} ms per prediction -> {args.out}"
     )
     if timing["rss_mb"]:
         print(

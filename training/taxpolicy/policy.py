@@ -202,6 +202,7 @@ class RolloutResult:
     attempts: list[int] = field(default_factory=list)
     attempt_failures: list[dict[str, Any]] = field(default_factory=list)
     steps: int = 0
+    predictions: int = 0
     predict_s: float = 0.0
     wall_s: float = 0.0
 
@@ -273,6 +274,7 @@ class TaxPolicy:
                         objects = phases[k]["action_objects"]
                         clouds = split_observation(obs, label_map, k, objects, cfg.gripper_only)
                         t_hat = np.asarray(self.predictor(clouds, k, obs), np.float64)
+                        res.predictions += 1
                     except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
                         res.predict_s += time.perf_counter() - tp
                         return fail(k, "prediction_failure", str(exc))

@@ -191,6 +191,7 @@ def test_a_failed_attempt_that_moved_nothing_reuses_its_prediction():
         pred = CountingFarPredictor()
         r = TaxPolicy(pred, cfg).rollout(env, eval_seeds(1)[0])
         assert r.attempts == [5] and len(env.poses) == 5
+        assert r.predictions == pred.calls
         calls.append(pred.calls)
         poses.append(np.stack(env.poses))
     # Every plan failed, so the arm never moved: one prediction serves all five attempts, and the
