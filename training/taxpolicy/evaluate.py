@@ -321,6 +321,11 @@ def add_policy_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gripper-only", action="store_true", help="gripper-only action cloud")
     p.add_argument("--z-offset", type=float, default=None, help="policy post-grasp z waypoint (m, 0 off)")
     p.add_argument("--image-size", type=int, default=None, help="camera resolution (default 128)")
+    p.add_argument(
+        "--no-reuse-prediction",
+        action="store_true",
+        help="predict again after an attempt that moved nothing (a deterministic model repeats itself)",
+    )
 
 
 def policy_from_flags(base: PolicyConfig, args: argparse.Namespace) -> PolicyConfig:
@@ -339,6 +344,8 @@ def policy_from_flags(base: PolicyConfig, args: argparse.Namespace) -> PolicyCon
         c.z_offset_waypoint = args.z_offset
     if args.image_size is not None:
         c.image_size = args.image_size
+    if args.no_reuse_prediction:
+        c.reuse_unchanged_prediction = False
     return c
 
 

@@ -212,3 +212,17 @@ def test_wilson_interval_and_seeds():
     assert abs(lo - 0.2366) < 1e-3 and abs(hi - 0.7634) < 1e-3
     assert wilson_ci(0, 10)[0] == 0.0 and abs(wilson_ci(0, 10)[1] - 0.2775) < 1e-3
     assert eval_seeds(3, 5) == [1_000_005, 1_000_006, 1_000_007]
+
+
+def test_policy_flags_override_the_run_config():
+    import argparse
+
+    from taxpolicy.evaluate import add_policy_flags, policy_from_flags
+
+    p = argparse.ArgumentParser()
+    add_policy_flags(p)
+    base = PolicyConfig()
+    assert policy_from_flags(base, p.parse_args([])) == base
+    c = policy_from_flags(base, p.parse_args(["--no-reuse-prediction", "--no-jitter", "--attempts", "3"]))
+    assert not c.reuse_unchanged_prediction and not c.jitter and c.max_attempts == 3
+    assert base.reuse_unchanged_prediction and base.jitter  # the base is not changed
