@@ -287,19 +287,19 @@ class TaxPolicy:
                     target[:3, 3] += rng.normal(0.0, cfg.jitter_sigma, 3)
                 info: Mapping[str, Any] = {}
                 reward, terminated, truncated = 0.0, False, False
-                moved = False
+                # A step that planned moved the scene, so the next attempt predicts afresh.
                 if cfg.z_offset_waypoint > 0 and holding and not ignore:
                     raised = target.copy()
                     raised[2, 3] += cfg.z_offset_waypoint
                     obs, reward, terminated, truncated, info = self._step(env, raised, grip, ignore)
-                    moved |= not info.get("failure")
+                    if not info.get("failure"):
+                        t_hat = None
                     res.steps += 1
                 if not info.get("failure") and not (terminated or truncated):
                     obs, reward, terminated, truncated, info = self._step(env, target, grip, ignore)
-                    moved |= not info.get("failure")
+                    if not info.get("failure"):
+                        t_hat = None
                     res.steps += 1
-                if moved:
-                    t_hat = None
                 if info.get("success") or reward >= 1.0:
                     res.success, res.phases_completed = True, k + 1
                     res.wall_s = time.perf_counter() - t0
