@@ -281,15 +281,17 @@ def augment_sample(
     ``augmentation``: ``none``, ``yaw`` (both yaw), ``se3`` (action SE(3), anchor yaw), ``drift``
     (the action alone moved by a small yaw and translation, the start-pose drift that later phases
     see at evaluation; the anchor and so the goal stay where they are) or ``start_drift`` (the
-    action alone moved by a small rotation about any axis and a translation, in every phase but
-    the first: the first starts at home in every episode, the later ones where a prediction
-    ended, off in any direction). A non-empty ``phases`` limits it to those phase indices, and
-    ``prob`` < 1 leaves the other samples as recorded."""
+    action alone moved by a small rotation about any axis and a translation; by default in every
+    phase but the first: the first starts at home in every episode, the later ones where a
+    prediction ended, off in any direction). A non-empty ``phases`` limits the augmentation to
+    those phase indices (for ``start_drift`` too, in place of its default), and ``prob`` < 1 leaves
+    the other samples as recorded."""
     phase = int(sample.get("phase_index", 0))
+    default_covered = not (augmentation == "start_drift" and phase == 0)
+    covered = phase in phases if phases else default_covered
     skip = (
         augmentation == "none"
-        or (augmentation == "start_drift" and phase == 0)
-        or (len(phases) > 0 and phase not in phases)
+        or not covered
         # Drawn only when needed, so prob = 1 keeps the random stream of earlier runs.
         or (prob < 1.0 and rng.uniform() >= prob)
     )

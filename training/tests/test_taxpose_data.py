@@ -128,6 +128,10 @@ def test_augmentation_limited_to_phases_and_probability():
     np.testing.assert_array_equal(other["action_points"], later["action_points"])
     moved = augment_sample(later, rng, "start_drift", 0.26, 0.03, phases=(1,))
     assert not np.array_equal(moved["action_points"], later["action_points"])
+    # Listed phases replace start_drift's default of all but the first.
+    first = {k: v[0] for k, v in arr.items()}
+    at_home = augment_sample(first, rng, "start_drift", 0.26, 0.03, phases=(0,))
+    assert not np.array_equal(at_home["action_points"], first["action_points"])
     draws = [augment_sample(later, rng, "start_drift", 0.26, 0.03, prob=0.5) for _ in range(200)]
     n_moved = sum(not np.array_equal(d["action_points"], later["action_points"]) for d in draws)
     # Binomial(200, 0.5): mean 100, sd 7.1; the bounds are 5.6 sd away.
