@@ -98,6 +98,9 @@ class TrainConfig:
     # to one sample; the rest train on the recorded start.
     augment_phases: tuple[int, ...] = ()
     augment_prob: float = 1.0
+    # Relative chance of drawing a sample of phase i into a batch (empty: every sample alike, so the
+    # phases alike). The first phase, planned from home, is the one the model fits worst.
+    phase_weights: tuple[float, ...] = ()
     displace_weight: float = 1.0
     corr_weight: float = 1.0
     consistency_weight: float = 0.1
@@ -136,6 +139,9 @@ class Config:
             raise ValueError("model.emb_dims must be divisible by model.n_heads")
         if m.n_phases < 1 or m.k < 1 or m.n_points < 1:
             raise ValueError("model.n_phases, model.k and model.n_points must be positive")
+        w = t.phase_weights
+        if any(not (x >= 0) for x in w) or (w and sum(w) <= 0):
+            raise ValueError(f"train.phase_weights must be non-negative with a positive sum, got {w}")
         if self.data.n_points != m.n_points:
             raise ValueError("data.n_points must equal model.n_points")
         if self.data.label_budget != m.label_budget:

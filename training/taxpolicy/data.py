@@ -315,6 +315,20 @@ def augment_sample(
     return out
 
 
+def phase_sample_weights(phase_index: np.ndarray, phase_weights: Sequence[float]) -> torch.Tensor | None:
+    """Per-sample drawing weights (float64) from per-phase ``phase_weights`` (a phase past the end of the
+    list weighs 1); None for an empty list, which the training loop draws uniformly."""
+    if not len(phase_weights):
+        return None
+    w = np.ones(int(np.max(phase_index)) + 1)
+    n = min(len(w), len(phase_weights))
+    w[:n] = np.asarray(phase_weights, np.float64)[:n]
+    per_sample = w[np.asarray(phase_index, np.int64)]
+    if per_sample.sum() <= 0:
+        raise ValueError(f"phase weights {tuple(phase_weights)} give every training sample weight 0")
+    return torch.from_numpy(per_sample)
+
+
 class KeyframeDataset(torch.utils.data.Dataset):
     """Augmented keyframe samples from ``preprocess_samples``/``load_demos`` arrays.
 

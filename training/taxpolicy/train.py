@@ -34,7 +34,13 @@ from torch import nn
 
 from taxpolicy.checkpoint import CHECKPOINT_NAME, resume_checkpoint, save_checkpoint
 from taxpolicy.config import AUGMENTATIONS, Config, get_config
-from taxpolicy.data import KeyframeDataset, load_demos, preprocess_samples, split_by_demo
+from taxpolicy.data import (
+    KeyframeDataset,
+    load_demos,
+    phase_sample_weights,
+    preprocess_samples,
+    split_by_demo,
+)
 from taxpolicy.losses import baseline_loss, pose_errors, taxpose_loss
 from taxpolicy.model import build_model
 from taxpolicy.model.heads import phase_onehot
@@ -234,6 +240,7 @@ def train(
         tcfg.augment_phases,
         tcfg.augment_prob,
     )
+    weights = phase_sample_weights(arrays_train["phase_index"], tcfg.phase_weights)
     phase_ids = sorted(int(p) for p in np.unique(arrays_val["phase_index"])) if arrays_val is not None else []
     per_phase = ("rot_deg", "trans_mm", "rot_deg_folded")
     fields = METRIC_FIELDS + [f"val_{m}_p{p}" for p in phase_ids for m in per_phase]
@@ -267,7 +274,10 @@ def train(
     model.train()
     step = start_step
     for step in range(start_step + 1, tcfg.steps + 1):
-        idx = torch.randint(0, len(ds), (tcfg.batch_size,), generator=gen)
+        if weights is None:
+            idx = torch.randint(0, len(ds), (tcfg.batch_size,), generator=gen)
+        else:
+            idx = torch.multinomial(weights, tcfg.batch_size, replacement=True, generator=gen)
         batch = ds.batch(idx.tolist(), gen)
         out = forward_batch(model, batch, dev)
         terms = compute_loss(model, out, batch, config)
@@ -389,6 +399,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--augment-phases", type=int, nargs="+", default=None, help="phase indices to augment (default: all)"
     )
     p.add_argument("--augment-prob", type=float, default=None, help="chance a sample is augmented")
+    p.add_argument(
+        "--phase-weights",
+        type=float,
+        nargs="+",
+        default=None,
+        help="relative chance of drawing each phase's samples into a batch, e.g. 3 1 1 (default: alike)",
+    )
     p.add_argument("--rgb", action="store_true", help="late RGB fusion")
     p.add_argument(
         "--label-budget",
@@ -421,6 +438,8 @@ def _cmd(args: argparse.Namespace) -> int:
         config.train.augment_phases = tuple(args.augment_phases)
     if args.augment_prob is not None:
         config.train.augment_prob = args.augment_prob
+    if args.phase_weights is not None:
+        config.train.phase_weights = tuple(args.phase_weights)
     if args.rgb:
         config.model.use_rgb = True
     if args.label_budget is not None:

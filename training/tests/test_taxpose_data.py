@@ -6,12 +6,13 @@ import torch
 from _fake_demos import placeholder_demos
 
 from taxpolicy.clouds import downsample_indices
-from taxpolicy.config import DataConfig
+from taxpolicy.config import DataConfig, get_config
 from taxpolicy.data import (
     KeyframeDataset,
     UnusableDemo,
     augment_sample,
     load_demos,
+    phase_sample_weights,
     preprocess_samples,
     split_by_demo,
     transform_points,
@@ -140,6 +141,22 @@ def test_augmentation_limited_to_phases_and_probability():
     np.testing.assert_array_equal(ds[1]["action_points"].numpy(), later["action_points"])
     with pytest.raises(ValueError, match="probability"):
         KeyframeDataset(arr, "start_drift", prob=1.5)
+
+
+def test_phase_weights_draw_phases_in_proportion():
+    phases = np.array([0, 1, 2, 0, 1, 2])
+    assert phase_sample_weights(phases, ()) is None
+    w = phase_sample_weights(phases, (3.0,))  # phases past the list weigh 1
+    assert w.tolist() == [3, 1, 1, 3, 1, 1]
+    draws = phases[torch.multinomial(w, 6000, replacement=True, generator=torch.Generator().manual_seed(0))]
+    # Phase 0 should be 3 / 5 of the draws: binomial sd 0.0063, the bound is 4.7 sd away.
+    assert abs(float((draws == 0).mean()) - 0.6) < 0.03
+    with pytest.raises(ValueError, match="weight 0"):
+        phase_sample_weights(phases, (0.0, 0.0, 0.0))
+    cfg = get_config("cpu")
+    cfg.train.phase_weights = (1.0, -1.0)
+    with pytest.raises(ValueError, match="phase_weights"):
+        cfg.validate()
 
 
 def test_dataset_batches_are_deterministic():

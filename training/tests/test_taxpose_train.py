@@ -80,9 +80,10 @@ def test_cli_train_from_demo_dir(tmp_path, monkeypatch):
     monkeypatch.setattr(taxpolicy.data, "read_demo_samples", lambda p: synthetic_samples(1, seed=len(str(p))))
     out = tmp_path / "run"
     args = ["train", "--task", "reach_target", "--demos", str(demos), "--out", str(out), "--steps", "2"]
-    assert cli.main([*args, "--no-progress"]) == 0
+    assert cli.main([*args, "--phase-weights", "3", "1", "--no-progress"]) == 0
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["task"] == "reach_target" and cfg["model"]["n_phases"] == 2 and cfg["train"]["steps"] == 2
+    assert cfg["train"]["phase_weights"] == [3.0, 1.0]
     rows = _rows(out / "metrics.csv")
     assert rows[-1]["step"] == "2" and np.isfinite(float(rows[-1]["val_trans_mm"]))
     assert (out / "checkpoint.pt").exists()
