@@ -15,7 +15,9 @@ writes one MCAP log per rollout (``episode_<seed>.mcap``, the demo format: ``tax
 
 ``--oracle`` evaluates without a model: each phase's target is the expert's waypoint for the scene,
 run through the same policy loop, planner and heuristics, so its success rate is the ceiling that
-execution allows and a learned policy's shortfall below it is prediction error. Progress goes to
+execution allows and a learned policy's shortfall below it is prediction error. ``--oracle-phases K``
+with a checkpoint gives only phases K to the oracle: what perfect predictions of those phases would
+gain, so the phases whose error costs success can be found. Progress goes to
 stderr (a bar on a terminal, a line every 30 s otherwise), with the resident set every 100 episodes.
 """
 
@@ -36,6 +38,7 @@ from taxpolicy.policy import (
     REASONS,
     ModelPredictor,
     OraclePredictor,
+    PhaseOraclePredictor,
     PolicyConfig,
     Predictor,
     RolloutResult,
@@ -152,23 +155,29 @@ def run_rollouts(
 _WORKER: dict[str, Any] = {}
 
 
-def make_predictor(checkpoint: str | Path | None) -> Predictor:
+def make_predictor(checkpoint: str | Path | None, oracle_phases: Sequence[int] = ()) -> Predictor:
     """The trained model of ``checkpoint``, or with None the oracle: the expert's waypoints of each
     evaluation scene, executed by the same policy loop, planner and heuristics (the success ceiling
-    that execution alone allows)."""
+    that execution alone allows). ``oracle_phases`` hands those phases of the model to the oracle."""
     if checkpoint is None:
         return OraclePredictor()
     from taxpolicy.checkpoint import load_checkpoint
 
-    return ModelPredictor(load_checkpoint(checkpoint))
+    model = ModelPredictor(load_checkpoint(checkpoint))
+    if not oracle_phases:
+        return model
+    bad = sorted(k for k in oracle_phases if not 0 <= k < model.n_phases)
+    if bad:
+        raise ValueError(f"oracle phases {bad} are not phases of this {model.n_phases}-phase model")
+    return PhaseOraclePredictor(model, oracle_phases)
 
 
-def _worker_init(checkpoint: str | None) -> None:
+def _worker_init(checkpoint: str | None, oracle_phases: tuple[int, ...] = ()) -> None:
     import torch
 
     torch.set_num_threads(1)
     _WORKER.clear()
-    _WORKER.update(predictor=make_predictor(checkpoint), envs={})
+    _WORKER.update(predictor=make_predictor(checkpoint, oracle_phases), envs={})
 
 
 def _worker_run(task: str, seed: int, config: dict, auxiliary: Any, log_dir: str | None) -> tuple:
@@ -227,11 +236,13 @@ def evaluate_checkpoint(
     log_dir: str | Path | None = None,
     demos: str | Path | None = None,
     progress: bool = True,
+    oracle_phases: Sequence[int] = (),
 ) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Evaluate a checkpoint (None: the oracle of ``make_predictor``); returns (results dict, timing
-    dict). ``jobs`` > 1 spreads the seeds over worker processes (one torch thread each); the results
-    do not depend on ``jobs``. The timing dict also holds ``rss_mb``: every ``RSS_EVERY`` episodes,
-    the resident set of the evaluating process(es), to show memory stays flat over long runs."""
+    """Evaluate a checkpoint (None: the oracle of ``make_predictor``; ``oracle_phases``: the oracle on
+    those phases only); returns (results dict, timing dict). ``jobs`` > 1 spreads the seeds over
+    worker processes (one torch thread each); the results do not depend on ``jobs``. The timing dict
+    also holds ``rss_mb``: every ``RSS_EVERY`` episodes, the resident set of the evaluating
+    process(es), to show memory stays flat over long runs."""
     config = config or (load_policy_config(checkpoint) if checkpoint is not None else PolicyConfig())
     seeds = eval_seeds(episodes, seed)
     aux = auxiliary_from_demos(demos)
@@ -239,6 +250,12 @@ def evaluate_checkpoint(
     log = str(log_dir) if log_dir is not None else None
     jobs = max(1, min(jobs if jobs > 0 else (os.cpu_count() or 1), len(seeds)))
     ckpt = str(checkpoint) if checkpoint is not None else None
+    if oracle_phases and ckpt is None:
+        raise ValueError("oracle phases need a checkpoint for the other phases")
+    oracle = tuple(sorted({int(k) for k in oracle_phases}))
+    # Built here for one job; with workers too when phases go to the oracle, so that a bad phase
+    # index fails before any worker starts.
+    predictor = make_predictor(ckpt, oracle) if jobs == 1 or oracle else None
     name = "oracle" if ckpt is None else "eval"
     bar = Progress(len(seeds), f"{name} {task}", "episodes", enabled=progress)
     rss: list[dict[str, float]] = []
@@ -257,13 +274,13 @@ def evaluate_checkpoint(
 
     if jobs == 1:
         results, phases = run_rollouts(
-            task, make_predictor(ckpt), seeds, config, aux, log, on_episode=lambda r: tick(r, {})
+            task, predictor, seeds, config, aux, log, on_episode=lambda r: tick(r, {})
         )
     else:
         # spawn, not fork: a forked child of a process that already ran torch ops can deadlock.
         ctx = multiprocessing.get_context("spawn")
         results, worker_rss = [], {}
-        with ProcessPoolExecutor(jobs, ctx, initializer=_worker_init, initargs=(ckpt,)) as pool:
+        with ProcessPoolExecutor(jobs, ctx, initializer=_worker_init, initargs=(ckpt, oracle)) as pool:
             futs = [pool.submit(_worker_run, task, s, config.to_dict(), aux, log) for s in seeds]
             for f in as_completed(futs):
                 d, pid, mb = f.result()
@@ -275,6 +292,8 @@ def evaluate_checkpoint(
     bar.close()
     wall = time.perf_counter() - t0
     summary = summarize(task, results, phases, config, seed, ckpt or "oracle")
+    if oracle:
+        summary["oracle_phases"] = list(oracle)
     steps = sum(r.steps for r in results)
     predict_s = sum(r.predict_s for r in results)
     timing = {
@@ -364,6 +383,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="no model: the expert's waypoints of each scene through the same policy loop (the ceiling)",
     )
+    p.add_argument(
+        "--oracle-phases",
+        type=int,
+        nargs="+",
+        default=(),
+        metavar="K",
+        help="with --checkpoint: the expert's waypoints on these phase indices, the model on the rest",
+    )
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=0, help="episode i uses scene seed 1_000_000 + SEED + i")
     p.add_argument("--out", required=True, help="results JSON path")
@@ -392,6 +419,7 @@ def _cmd(args: argparse.Namespace) -> int:
         args.log_dir,
         args.demos,
         progress=not args.no_progress,
+        oracle_phases=args.oracle_phases,
     )
     write_json(args.out, summary)
     # Timings and the resident set vary run to run, so they stay out of the results file.

@@ -171,6 +171,28 @@ class OraclePredictor:
         return self.poses[phase_index] @ np.linalg.inv(np.asarray(obs["gripper_pose"], np.float64))
 
 
+class PhaseOraclePredictor:
+    """The model on every phase but ``oracle_phases``, where the expert's waypoint stands in: the
+    success a rollout gains when those phases are predicted perfectly, which tells the phases whose
+    prediction error costs success apart from those whose error is harmless."""
+
+    def __init__(self, model: Predictor, oracle_phases: Sequence[int]) -> None:
+        self.model = model
+        self.oracle = OraclePredictor(model.n_phases)
+        self.oracle_phases = frozenset(int(k) for k in oracle_phases)
+        self.n_phases = model.n_phases
+        self.use_rgb = model.use_rgb
+
+    def on_reset(self, env: Any, obs: Mapping[str, Any]) -> None:
+        self.oracle.on_reset(env, obs)
+        if hasattr(self.model, "on_reset"):
+            self.model.on_reset(env, obs)
+
+    def __call__(self, clouds: dict[str, np.ndarray], phase_index: int, obs: Mapping[str, Any]) -> np.ndarray:
+        source = self.oracle if phase_index in self.oracle_phases else self.model
+        return source(clouds, phase_index, obs)
+
+
 # ----------------------------------------------------------------------------- auxiliary
 
 

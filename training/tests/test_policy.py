@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 import pytax
-from taxpolicy.evaluate import eval_seeds, wilson_ci
+from taxpolicy.evaluate import eval_seeds, evaluate_checkpoint, wilson_ci
 from taxpolicy.policy import (
     OraclePredictor,
+    PhaseOraclePredictor,
     PolicyConfig,
     TaxPolicy,
     auxiliary_from_episode,
@@ -198,6 +199,22 @@ def test_a_failed_attempt_that_moved_nothing_reuses_its_prediction():
     # jittered targets are the ones re-predicting gives.
     assert calls == [1, 5]
     np.testing.assert_array_equal(poses[0], poses[1])
+
+
+def test_oracle_phases_stand_in_for_the_model_on_those_phases_only():
+    cfg = PolicyConfig(image_size=IMG, max_attempts=2)
+    env = make_env("pick_and_lift", cfg)
+    far = FarPredictor()
+    far.n_phases = len(env.phases)
+    seed = eval_seeds(1)[0]
+    everything = TaxPolicy(PhaseOraclePredictor(far, range(far.n_phases)), cfg).rollout(env, seed)
+    assert everything.success
+    # The expert's pre-grasp is reached; the model's unreachable grasp then fails.
+    first = TaxPolicy(PhaseOraclePredictor(far, [0]), cfg).rollout(env, seed)
+    assert not first.success and first.phases_completed == 1 and first.failure_phase == 1
+    assert first.failure_reason == "motion_planning_failure"
+    with pytest.raises(ValueError, match="need a checkpoint"):
+        evaluate_checkpoint("pick_and_lift", None, 1, oracle_phases=(0,), progress=False)
 
 
 def test_no_retries_means_one_attempt():
