@@ -92,6 +92,38 @@ def cloud_indices(
     return _labelled_indices(points, labels, n, seed, radius, min_neighbors)
 
 
+SHAPE_CHANNELS = 4
+
+
+def shape_features(points: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """(N, 4) float32: for each point, the shape of its label's points (its object). Columns: the
+    horizontal elongation a cos 2t and a sin 2t (t the yaw of the long horizontal axis, a = (l1 - l2) /
+    (l1 + l2) of the horizontal covariance's eigenvalues; doubled so that the sign of the axis does not
+    matter), the vertical share of the variance, and the RMS radius in units of 10 cm. A label with
+    fewer than 3 points gets zeros.
+
+    Why: the yaw of a small object (a 16 x 26 mm knife handle among 85 points) is what a grasp needs,
+    and the network did not learn to read it from the points alone."""
+    pts = np.asarray(points, np.float64).reshape(-1, 3)
+    lab = np.asarray(labels).reshape(-1)
+    if len(lab) != len(pts):
+        raise ValueError(f"{len(lab)} labels for {len(pts)} points")
+    out = np.zeros((len(pts), SHAPE_CHANNELS), np.float32)
+    for label in np.unique(lab):
+        members = lab == label
+        if members.sum() < 3:
+            continue
+        c = np.cov(pts[members].T, bias=True)
+        horizontal, total = c[0, 0] + c[1, 1], np.trace(c)
+        if total <= 1e-12:
+            continue
+        row = [0.0, 0.0, c[2, 2] / total, np.sqrt(total) / 0.1]
+        if horizontal > 1e-12:
+            row[0], row[1] = (c[0, 0] - c[1, 1]) / horizontal, 2 * c[0, 1] / horizontal
+        out[members] = row
+    return out
+
+
 def prepare_cloud(
     points: Any,
     rgb: Any,
@@ -100,12 +132,20 @@ def prepare_cloud(
     radius: float = 0.1,
     min_neighbors: int = 1,
     labels: Any = None,
+    shape: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """A raw (M, 3) cloud (+ optional RGB) -> (n, 3) float32 points and (n, 3) float32 RGB in [0, 1].
     With ``labels`` (M,) each label is down-sampled to its ``label_budgets`` share. A cloud that
-    already has exactly n points is used as is."""
+    already has exactly n points is used as is. ``shape`` appends the kept points' ``shape_features``
+    to the colours ((n, 3 + SHAPE_CHANNELS); it needs ``labels``)."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     lab = None if labels is None else np.asarray(labels).reshape(-1)
+    if shape and lab is None:
+        raise ValueError("shape features need the points' labels")
     idx = cloud_indices(pts, n, seed, radius, min_neighbors, lab)
     colors = None if rgb is None else np.asarray(rgb).reshape(-1, 3)[idx]  # convert the kept points only
-    return pts[idx].astype(np.float32), rgb01(colors, len(pts[idx]))
+    kept = pts[idx]
+    rgb_out = rgb01(colors, len(kept))
+    if shape and lab is not None:
+        rgb_out = np.concatenate([rgb_out, shape_features(kept, lab[idx])], axis=1)
+    return kept.astype(np.float32), rgb_out

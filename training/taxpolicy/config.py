@@ -69,6 +69,8 @@ class ModelConfig:
     fused_attention: bool = False  # scaled_dot_product_attention where the probabilities are unused
     rgb_edges: bool = False  # with use_rgb: early fusion, DGCNN edges built from [xyz, rgb]
     label_budget: bool = False  # each label down-sampled to its own share (clouds.label_budgets)
+    # with use_rgb: each point's colour carries its object's shape too (clouds.shape_features)
+    shape_features: bool = False
 
 
 @dataclass
@@ -142,6 +144,11 @@ class Config:
         w = t.phase_weights
         if any(not (x >= 0) for x in w) or (w and sum(w) <= 0):
             raise ValueError(f"train.phase_weights must be non-negative with a positive sum, got {w}")
+        if m.shape_features and not (m.use_rgb and m.label_budget):
+            raise ValueError(
+                "model.shape_features rides on the colour channels of labelled points: "
+                "it needs model.use_rgb and model.label_budget"
+            )
         if self.data.n_points != m.n_points:
             raise ValueError("data.n_points must equal model.n_points")
         if self.data.label_budget != m.label_budget:

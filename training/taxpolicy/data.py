@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from taxpolicy.clouds import cloud_indices, rgb01
+from taxpolicy.clouds import cloud_indices, rgb01, shape_features
 from taxpolicy.config import AUGMENTATIONS, DataConfig
 
 ARRAY_KEYS = (
@@ -347,6 +347,7 @@ class KeyframeDataset(torch.utils.data.Dataset):
         trans_max: float = 0.5,
         phases: Sequence[int] = (),
         prob: float = 1.0,
+        shape_features: bool = False,
     ) -> None:
         if augmentation not in AUGMENTATIONS:
             raise ValueError(f"unknown augmentation {augmentation!r}")
@@ -355,6 +356,7 @@ class KeyframeDataset(torch.utils.data.Dataset):
         self.arrays, self.augmentation, self.seed = arrays, augmentation, seed
         self.rot_max, self.trans_max = rot_max, trans_max
         self.phases, self.prob = tuple(int(p) for p in phases), prob
+        self.shape_features = shape_features
         self.epoch = 0
 
     def __len__(self) -> int:
@@ -367,6 +369,11 @@ class KeyframeDataset(torch.utils.data.Dataset):
         s = augment_sample(
             self.raw(i), rng, self.augmentation, self.rot_max, self.trans_max, self.phases, self.prob
         )
+        if self.shape_features:
+            # After the augmentation, which turns the objects and so their shapes.
+            for side in ("action", "anchor"):
+                shape = shape_features(s[f"{side}_points"], s[f"{side}_labels"])
+                s[f"{side}_rgb"] = np.concatenate([s[f"{side}_rgb"], shape], axis=1)
         out: dict[str, Any] = {
             k: torch.from_numpy(np.ascontiguousarray(s[k], np.float32))
             for k in ("action_points", "anchor_points", "action_rgb", "anchor_rgb")

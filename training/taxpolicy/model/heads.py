@@ -79,9 +79,9 @@ def svd_weights(logits: torch.Tensor, temperature: float = 0.1) -> torch.Tensor:
 class RGBFusion(nn.Module):
     """Late fusion: per-point MLP over [feature, rgb] back to ``emb_dims`` (RGB never enters the graph)."""
 
-    def __init__(self, emb_dims: int, hidden: tuple[int, ...]) -> None:
+    def __init__(self, emb_dims: int, hidden: tuple[int, ...], channels: int = 3) -> None:
         super().__init__()
-        self.head = MLPHead((emb_dims + 3, *hidden), emb_dims)
+        self.head = MLPHead((emb_dims + channels, *hidden), emb_dims)
 
     def forward(self, features: torch.Tensor, rgb: torch.Tensor) -> torch.Tensor:
         return self.head(torch.cat([features, rgb.to(features.dtype)], dim=-1))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from taxpolicy.clouds import SHAPE_CHANNELS
 from taxpolicy.config import ModelConfig
 from taxpolicy.model.dgcnn import DGCNN, knn_graph
 from taxpolicy.model.frames import model_to_world
@@ -22,6 +23,8 @@ class TaxPoseModel(nn.Module):
 
     With ``use_rgb`` the per-point colour is fused late (``RGBFusion`` after each DGCNN) and, with
     ``rgb_edges`` as well, early: the DGCNN edges are built from [xyz, rgb] (the kNN graph stays on xyz).
+    With ``shape_features`` the colour tensors carry 3 + ``SHAPE_CHANNELS`` channels
+    (``clouds.shape_features``).
 
     Inputs are prepared tensors (``cfg.n_points`` points, RGB in [0, 1]); raw observations go through
     ``taxpolicy.predictor.CloudPredictor``.
@@ -33,15 +36,16 @@ class TaxPoseModel(nn.Module):
         d = cfg.emb_dims
 
         self.rgb_edges = cfg.use_rgb and cfg.rgb_edges
+        channels = 3 + (SHAPE_CHANNELS if cfg.shape_features else 0)
 
         def encoder() -> DGCNN:
-            extra = 3 if self.rgb_edges else 0
+            extra = channels if self.rgb_edges else 0
             return DGCNN(cfg.dgcnn_widths, d, cfg.k, cfg.edge_mode, extra, cfg.dgcnn_layout)
 
         self.encoder_action, self.encoder_anchor = encoder(), encoder()
         if cfg.use_rgb:
-            self.rgb_action = RGBFusion(d, cfg.rgb_widths)
-            self.rgb_anchor = RGBFusion(d, cfg.rgb_widths)
+            self.rgb_action = RGBFusion(d, cfg.rgb_widths, channels)
+            self.rgb_anchor = RGBFusion(d, cfg.rgb_widths, channels)
         self.proj_onehot = nn.Linear(cfg.n_phases, d)
 
         def transformer() -> CrossTransformer:
