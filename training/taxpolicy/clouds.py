@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from taxpolicy.config import SHAPE_CHANNELS
+
 
 def downsample_indices(
     points: np.ndarray, n: int, seed: int = 0, radius: float = 0.1, min_neighbors: int = 1
@@ -90,9 +92,6 @@ def cloud_indices(
     if len(points) == 0:
         raise ValueError("cannot down-sample an empty cloud")
     return _labelled_indices(points, labels, n, seed, radius, min_neighbors)
-
-
-SHAPE_CHANNELS = 4
 
 
 def shape_features(points: np.ndarray, labels: np.ndarray) -> np.ndarray:

@@ -40,6 +40,8 @@ LAYER_NORMS = ("dcp", "native")
 DGCNN_LAYOUTS = ("dcp", "edgeconv")
 AUGMENTATIONS = ("none", "yaw", "se3", "drift", "start_drift")
 SCHEDULES = ("constant", "cosine")
+# Per-point channels of ``model.shape_features`` (``taxpolicy.clouds.shape_features``).
+SHAPE_CHANNELS = 4
 
 
 @dataclass

@@ -5,8 +5,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from taxpolicy.clouds import SHAPE_CHANNELS
-from taxpolicy.config import ModelConfig
+from taxpolicy.config import SHAPE_CHANNELS, ModelConfig
 from taxpolicy.model.dgcnn import DGCNN, knn_graph
 from taxpolicy.model.frames import model_to_world
 from taxpolicy.model.heads import ResidualFlowHead, RGBFusion, svd_weights
