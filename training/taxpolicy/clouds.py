@@ -12,8 +12,6 @@ from typing import Any
 
 import numpy as np
 
-from taxpolicy.config import SHAPE_CHANNELS
-
 
 def downsample_indices(
     points: np.ndarray, n: int, seed: int = 0, radius: float = 0.1, min_neighbors: int = 1
@@ -107,20 +105,26 @@ def shape_features(points: np.ndarray, labels: np.ndarray) -> np.ndarray:
     lab = np.asarray(labels).reshape(-1)
     if len(lab) != len(pts):
         raise ValueError(f"{len(lab)} labels for {len(pts)} points")
-    out = np.zeros((len(pts), SHAPE_CHANNELS), np.float32)
-    for label in np.unique(lab):
-        members = lab == label
-        if members.sum() < 3:
-            continue
-        c = np.cov(pts[members].T, bias=True)
-        horizontal, total = c[0, 0] + c[1, 1], np.trace(c)
-        if total <= 1e-12:
-            continue
-        row = [0.0, 0.0, c[2, 2] / total, np.sqrt(total) / 0.1]
-        if horizontal > 1e-12:
-            row[0], row[1] = (c[0, 0] - c[1, 1]) / horizontal, 2 * c[0, 1] / horizontal
-        out[members] = row
-    return out
+    # Per-label moments in one pass (the training loop calls this for every sample of every batch).
+    _, inverse, counts = np.unique(lab, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    mean = np.stack([np.bincount(inverse, pts[:, i]) for i in range(3)], axis=1) / counts[:, None]
+    d = pts - mean[inverse]
+    xx, yy, zz, xy = (
+        np.bincount(inverse, u * v) / counts
+        for u, v in ((d[:, 0], d[:, 0]), (d[:, 1], d[:, 1]), (d[:, 2], d[:, 2]), (d[:, 0], d[:, 1]))
+    )
+    horizontal, total = xx + yy, xx + yy + zz
+
+    def ratio(num: np.ndarray, den: np.ndarray) -> np.ndarray:
+        return np.divide(num, den, out=np.zeros_like(num), where=den > 1e-12)
+
+    rows = np.stack(
+        [ratio(xx - yy, horizontal), ratio(2 * xy, horizontal), ratio(zz, total), np.sqrt(total) / 0.1],
+        axis=1,
+    )
+    rows[(counts < 3) | (total <= 1e-12)] = 0.0
+    return rows[inverse].astype(np.float32)
 
 
 def prepare_cloud(

@@ -7,7 +7,8 @@ import pytest
 import torch
 from _taxpose_tiny import tiny_config
 
-from taxpolicy.clouds import SHAPE_CHANNELS, prepare_cloud, shape_features
+from taxpolicy.clouds import prepare_cloud, shape_features
+from taxpolicy.config import SHAPE_CHANNELS
 from taxpolicy.data import KeyframeDataset, preprocess_samples
 from taxpolicy.model import TaxPoseModel
 from taxpolicy.predictor import CloudPredictor
@@ -30,12 +31,15 @@ def test_the_features_give_an_objects_long_axis_whatever_its_sign(yaw):
     f = shape_features(pts, labels)
     assert f.shape == (175, SHAPE_CHANNELS) and f.dtype == np.float32
     np.testing.assert_array_equal(f[:135], np.broadcast_to(f[0], (135, SHAPE_CHANNELS)))  # one row per object
+    # The grid's moments are exact (variances 70.4, 32 and 600 mm^2 along its axes), so every
+    # figure below is closed-form; the tolerances cover float32 output and the 3-digit constants.
     doubled = np.arctan2(f[0, 1], f[0, 0])
     assert abs(np.angle(np.exp(1j * (doubled - 2 * yaw)))) < 1e-4
-    # Elongation (l1 - l2) / (l1 + l2) of the grid: variances 70.4 and 32 mm^2 -> 0.375.
+    # Elongation (l1 - l2) / (l1 + l2): (70.4 - 32) / 102.4 = 0.375.
     np.testing.assert_allclose(np.hypot(f[0, 0], f[0, 1]), 0.375, atol=1e-3)
     np.testing.assert_allclose(shape_features(_handle(yaw + np.pi), labels[:135]), f[:135], atol=1e-6)
-    assert 0.7 < f[0, 2] < 0.9 and 0.2 < f[0, 3] < 0.3  # mostly vertical; RMS radius ~2.6 cm in 10 cm
+    # Vertical share 600 / 702.4 = 0.854; RMS radius sqrt(702.4) mm = 26.5 mm = 0.265 x 10 cm.
+    np.testing.assert_allclose(f[0, 2:], [0.854, 0.265], atol=1e-3)
     assert not np.allclose(f[135], f[0])
 
 
