@@ -17,9 +17,9 @@ Two presets:
   128 (the ``paper`` ratio, 2x and 4x of emb + 3, made it the largest part of the model). With
   ``use_rgb`` a training step takes about half the time of the preset before (1 thread,
   benchmarks/train_speed.py); the two transformers are now about 2/3 of it. With ``use_rgb`` the
-  colour also enters the DGCNN edges (``rgb_edges``, early fusion: it costs no measurable time), and
-  training runs 1500 steps without augmentation, each label down-sampled to its own share of the
-  points (see ``cpu_config``).
+  colour also enters the DGCNN edges (``rgb_edges``, early fusion: it costs no measurable time) and
+  carries each point's object shape (``shape_features``), and training runs 1500 steps without
+  augmentation, each label down-sampled to its own share of the points (see ``cpu_config``).
 
 ``ModelConfig``'s defaults are the ``cpu`` sizes, but the kernel/layout fields (``dgcnn_layout``,
 ``layer_norm``, ``fused_attention``, ``rgb_edges``) default to the behaviour from before they existed, so
@@ -73,6 +73,12 @@ class ModelConfig:
     label_budget: bool = False  # each label down-sampled to its own share (clouds.label_budgets)
     # with use_rgb: each point's colour carries its object's shape too (clouds.shape_features)
     shape_features: bool = False
+
+    @property
+    def uses_shape_features(self) -> bool:
+        """Whether the features reach the model: they ride on the colour channels, which only the
+        TAX-Pose model with ``use_rgb`` reads (the preset turns them on for every variant)."""
+        return self.shape_features and self.use_rgb and self.arch == "taxpose"
 
 
 @dataclass
@@ -146,10 +152,9 @@ class Config:
         w = t.phase_weights
         if any(not (x >= 0) for x in w) or (w and sum(w) <= 0):
             raise ValueError(f"train.phase_weights must be non-negative with a positive sum, got {w}")
-        if m.shape_features and not (m.use_rgb and m.label_budget):
+        if m.uses_shape_features and not m.label_budget:
             raise ValueError(
-                "model.shape_features rides on the colour channels of labelled points: "
-                "it needs model.use_rgb and model.label_budget"
+                "model.shape_features are computed per labelled object: they need model.label_budget"
             )
         if self.data.n_points != m.n_points:
             raise ValueError("data.n_points must equal model.n_points")
@@ -197,8 +202,15 @@ class Config:
 def cpu_config() -> Config:
     """The fast CPU configuration: training-spike-notes.md config (d) with the issue-14 encoder,
     transformer kernels and RGB fusion width."""
+    # Shape features (with use_rgb): put_knife's first prediction reads the handle's yaw,
+    # 51 -> 30 deg folded error on 40 scenes (docs/results/money_and_knife).
     model = ModelConfig(
-        dgcnn_layout="edgeconv", layer_norm="native", fused_attention=True, rgb_edges=True, label_budget=True
+        dgcnn_layout="edgeconv",
+        layer_norm="native",
+        fused_attention=True,
+        rgb_edges=True,
+        label_budget=True,
+        shape_features=True,
     )
     # No augmentation: at this budget the independent 2-pi yaw + 0.5 m augmentation was the largest
     # single cause of error (learning-diagnosis.md), and on pick_and_lift rollouts (400 steps, 40

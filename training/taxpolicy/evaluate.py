@@ -341,6 +341,12 @@ def add_policy_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--z-offset", type=float, default=None, help="policy post-grasp z waypoint (m, 0 off)")
     p.add_argument("--image-size", type=int, default=None, help="camera resolution (default 128)")
     p.add_argument(
+        "--release-raise",
+        type=float,
+        default=None,
+        help="a release goal in collision is retried this much higher (m) per such failure (0 off)",
+    )
+    p.add_argument(
         "--no-reuse-prediction",
         action="store_true",
         help="predict again after an attempt that moved nothing (a deterministic model repeats itself)",
@@ -365,6 +371,8 @@ def policy_from_flags(base: PolicyConfig, args: argparse.Namespace) -> PolicyCon
         c.image_size = args.image_size
     if args.no_reuse_prediction:
         c.reuse_unchanged_prediction = False
+    if args.release_raise is not None:
+        c.release_raise = args.release_raise
     return c
 
 

@@ -23,6 +23,11 @@ Execution heuristics (reference/taxpose-facts.md section 4), each switchable in 
   target raised by this much (world z), then to the target. 0 (the default) leaves it to the Env: its
   motion planner already inserts the paper's post-grasp z-offset waypoint (0.1 m) and its own goal
   perturbation (10 tries, 1 cm); those two planner-side heuristics are not exposed by ``pytax.Env``.
+* ``release_raise`` (ours, not the paper's): in a phase that opens the hand on a held object, each
+  attempt that failed because its goal is in collision ("all goal configurations are in collision")
+  raises the following attempts' targets by this much more (world z). A place predicted a few cm
+  into its support (put_knife's on-edge knife has 8 mm of clearance) then releases from just above
+  it instead of using up its attempts on jitter around the same colliding goal.
 
 No per-task hacks. Failure reasons (``REASONS``) are recorded per attempt and per rollout.
 """
@@ -62,6 +67,11 @@ class PolicyConfig:
     # predictor that is a function of its observation, as the model (seed-0 down-sampling) and
     # the oracle are; off re-runs the predictor on every attempt.
     reuse_unchanged_prediction: bool = True
+    # A release (a phase that opens the hand on a held object) whose goal is in collision is tried
+    # again this much higher (m) per such failure so far in the phase, on top of the jitter: a
+    # prediction that pushes the held object into its support then drops it from above instead
+    # of failing to plan. 0 disables. put_knife, 500 episodes: 82.0 -> 90.4% (shape-feature model).
+    release_raise: float = 0.02
     gripper_only: bool = False
     wrist_camera: bool = True
     image_size: int = 128
@@ -243,6 +253,14 @@ def classify(info: Mapping[str, Any]) -> str:
     return "motion_planning_failure"
 
 
+def goal_in_collision(info: Mapping[str, Any]) -> bool:
+    """Whether a step failed because every configuration reaching its goal is in collision."""
+    import pytax
+
+    error = info.get("error")
+    return isinstance(error, type) and issubclass(error, pytax.GoalInCollisionError)
+
+
 class TaxPolicy:
     """Algorithm 1 with the execution heuristics of ``PolicyConfig``."""
 
@@ -286,6 +304,8 @@ class TaxPolicy:
             done_phase = False
             last_reason, last_detail = "motion_planning_failure", None
             holding = not grip and k > 0 and not aux[k - 1][0]
+            releasing = grip and k > 0 and not aux[k - 1][0]
+            raises = 0
             res.attempts.append(0)
             t_hat: np.ndarray | None = None
             for attempt in range(max(1, cfg.max_attempts)):
@@ -307,6 +327,9 @@ class TaxPolicy:
                 if attempt > 0 and cfg.jitter and cfg.jitter_sigma > 0:
                     target = target.copy()
                     target[:3, 3] += rng.normal(0.0, cfg.jitter_sigma, 3)
+                if raises:
+                    target = target.copy()
+                    target[2, 3] += raises * cfg.release_raise
                 info: Mapping[str, Any] = {}
                 reward, terminated, truncated = 0.0, False, False
                 # A step that planned moved the scene, so the next attempt predicts afresh.
@@ -328,6 +351,8 @@ class TaxPolicy:
                     return res
                 if info.get("failure"):
                     last_reason, last_detail = classify(info), str(info["failure"])
+                    if releasing and cfg.release_raise > 0 and goal_in_collision(info):
+                        raises += 1
                     res.attempt_failures.append(
                         {"phase": k, "attempt": attempt, "reason": last_reason, "detail": last_detail}
                     )

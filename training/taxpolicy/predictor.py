@@ -100,7 +100,7 @@ class CloudPredictor:
         n = self.cfg.n_points
         if self.cfg.label_budget and any(lab is None for lab in labels):
             raise ValueError("the model was trained with label_budget: pass action_labels and anchor_labels")
-        use, shape = self.cfg.label_budget, self.cfg.shape_features  # shape_features needs label_budget
+        use, shape = self.cfg.label_budget, self.cfg.uses_shape_features  # they need label_budget
         xa, ca = prepare_cloud(action_points, action_rgb, n, labels=labels[0] if use else None, shape=shape)
         xb, cb = prepare_cloud(anchor_points, anchor_rgb, n, labels=labels[1] if use else None, shape=shape)
         model = self.model

@@ -103,7 +103,7 @@ def evaluate(
     device = torch.device(device)
     was_training = model.training
     model.eval()
-    ds = KeyframeDataset(arrays, "none", shape_features=model.cfg.shape_features)
+    ds = KeyframeDataset(arrays, "none", shape_features=model.cfg.uses_shape_features)
     rots, transs, folded = [], [], []
     for start in range(0, len(ds), batch_size):
         batch = ds.batch(range(start, min(start + batch_size, len(ds))))
@@ -239,7 +239,7 @@ def train(
         tcfg.translation_max,
         tcfg.augment_phases,
         tcfg.augment_prob,
-        config.model.shape_features,
+        config.model.uses_shape_features,
     )
     weights = phase_sample_weights(arrays_train["phase_index"], tcfg.phase_weights)
     phase_ids = sorted(int(p) for p in np.unique(arrays_val["phase_index"])) if arrays_val is not None else []
@@ -410,8 +410,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rgb", action="store_true", help="late RGB fusion")
     p.add_argument(
         "--shape-features",
-        action="store_true",
-        help="each point's colour also carries its object's shape: horizontal elongation, height, size",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="with --rgb, each point's colour also carries its object's shape: horizontal elongation, "
+        "height, size (default: the preset's; cpu on)",
     )
     p.add_argument(
         "--label-budget",
@@ -446,8 +448,8 @@ def _cmd(args: argparse.Namespace) -> int:
         config.train.augment_prob = args.augment_prob
     if args.phase_weights is not None:
         config.train.phase_weights = tuple(args.phase_weights)
-    if args.shape_features:
-        config.model.shape_features = True
+    if args.shape_features is not None:
+        config.model.shape_features = args.shape_features
     if args.rgb:
         config.model.use_rgb = True
     if args.label_budget is not None:

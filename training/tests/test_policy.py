@@ -243,3 +243,38 @@ def test_policy_flags_override_the_run_config():
     c = policy_from_flags(base, p.parse_args(["--no-reuse-prediction", "--no-jitter", "--attempts", "3"]))
     assert not c.reuse_unchanged_prediction and not c.jitter and c.max_attempts == 3
     assert base.reuse_unchanged_prediction and base.jitter  # the base is not changed
+
+
+class SunkPlaceOracle(OraclePredictor):
+    """The expert's waypoints, with the last phase's (the release) pushed ``depth`` m down."""
+
+    def __init__(self, depth: float) -> None:
+        super().__init__()
+        self.depth = depth
+
+    def __call__(self, clouds, phase_index, obs):
+        t = super().__call__(clouds, phase_index, obs)
+        if phase_index == self.n_phases - 1:
+            t = t.copy()
+            t[2, 3] -= self.depth
+        return t
+
+
+@pytest.mark.parametrize("raise_m", [0.0, 0.02])
+def test_a_release_in_collision_is_retried_higher(raise_m):
+    # put_knife's place, 5 cm into the board: every configuration of that goal is in collision.
+    # Without the raise the same goal fails all four attempts; with 2 cm per failure the third
+    # attempt (+4 cm, 1 cm into the board) still collides and the fourth (+6 cm) drops the knife
+    # onto the board from 1 cm up.
+    cfg = PolicyConfig(image_size=IMG, max_attempts=4, jitter=False, release_raise=raise_m)
+    env = CountingEnv(make_env("put_knife_on_chopping_board", cfg))
+    r = TaxPolicy(SunkPlaceOracle(0.05), cfg).rollout(env, eval_seeds(1)[0])
+    place = env.poses[-r.attempts[-1] :]
+    heights = np.array([p[2, 3] for p in place]) - place[0][2, 3]
+    np.testing.assert_allclose(heights, raise_m * np.arange(len(place)), atol=1e-12)
+    reasons = {f["detail"] for f in r.attempt_failures}
+    assert reasons and all("in collision" in d for d in reasons)
+    if raise_m == 0:
+        assert not r.success and r.attempts[-1] == 4 and r.failure_phase_name == "place"
+    else:
+        assert r.success and r.attempts[-1] == 4

@@ -53,11 +53,20 @@ def test_small_labels_get_zeros_and_bad_input_raises():
         prepare_cloud(np.zeros((10, 3)), None, 4, shape=True)
 
 
-def test_config_needs_colour_and_labels():
+def test_the_features_ride_on_colour_and_need_labels():
     cfg = tiny_config()
     cfg.model.shape_features = True
+    cfg.model.label_budget = cfg.data.label_budget = False
+    # Without colour (or in the baseline, which reads none) they are not used, so nothing to check.
+    assert not cfg.model.uses_shape_features
+    cfg.validate()
+    cfg.model.use_rgb = True
+    assert cfg.model.uses_shape_features
     with pytest.raises(ValueError, match="shape_features"):
         cfg.validate()
+    cfg.model.arch = "baseline"
+    assert not cfg.model.uses_shape_features
+    cfg.validate()
 
 
 def _labelled(s):

@@ -87,3 +87,8 @@ def test_cli_train_from_demo_dir(tmp_path, monkeypatch):
     rows = _rows(out / "metrics.csv")
     assert rows[-1]["step"] == "2" and np.isfinite(float(rows[-1]["val_trans_mm"]))
     assert (out / "checkpoint.pt").exists()
+    assert cfg["model"]["shape_features"]  # the cpu preset's; used only with --rgb
+    args[args.index(str(out))] = str(tmp_path / "run_off")
+    assert cli.main([*args, "--rgb", "--no-shape-features", "--no-progress"]) == 0
+    off = json.loads((tmp_path / "run_off" / "config.json").read_text())["model"]
+    assert off["use_rgb"] and not off["shape_features"]

@@ -35,7 +35,7 @@ class TaxPoseModel(nn.Module):
         d = cfg.emb_dims
 
         self.rgb_edges = cfg.use_rgb and cfg.rgb_edges
-        channels = 3 + (SHAPE_CHANNELS if cfg.shape_features else 0)
+        channels = 3 + (SHAPE_CHANNELS if cfg.uses_shape_features else 0)
 
         def encoder() -> DGCNN:
             extra = channels if self.rgb_edges else 0
