@@ -67,10 +67,7 @@ class PolicyConfig:
     # predictor that is a function of its observation, as the model (seed-0 down-sampling) and
     # the oracle are; off re-runs the predictor on every attempt.
     reuse_unchanged_prediction: bool = True
-    # A release (a phase that opens the hand on a held object) whose goal is in collision is tried
-    # again this much higher (m) per such failure so far in the phase, on top of the jitter: a
-    # prediction that pushes the held object into its support then drops it from above instead
-    # of failing to plan. 0 disables. put_knife, 500 episodes: 82.0 -> 90.4% (shape-feature model).
+    # m per goal-in-collision failure of a release (module docstring); 0 disables.
     release_raise: float = 0.02
     gripper_only: bool = False
     wrist_camera: bool = True
@@ -253,14 +250,6 @@ def classify(info: Mapping[str, Any]) -> str:
     return "motion_planning_failure"
 
 
-def goal_in_collision(info: Mapping[str, Any]) -> bool:
-    """Whether a step failed because every configuration reaching its goal is in collision."""
-    import pytax
-
-    error = info.get("error")
-    return isinstance(error, type) and issubclass(error, pytax.GoalInCollisionError)
-
-
 class TaxPolicy:
     """Algorithm 1 with the execution heuristics of ``PolicyConfig``."""
 
@@ -351,7 +340,7 @@ class TaxPolicy:
                     return res
                 if info.get("failure"):
                     last_reason, last_detail = classify(info), str(info["failure"])
-                    if releasing and cfg.release_raise > 0 and goal_in_collision(info):
+                    if releasing and info.get("failure_kind") == "goal_in_collision":
                         raises += 1
                     res.attempt_failures.append(
                         {"phase": k, "attempt": attempt, "reason": last_reason, "detail": last_detail}
