@@ -107,6 +107,11 @@ def summarize(
         "per_phase_failures": per_phase,
         "attempt_failures": attempts,
         "mean_attempts": mean_attempts,
+        # Rollouts that started over after a lift left the object behind, and how many then won.
+        "regrasped": {
+            "episodes": sum(r.regrasps > 0 for r in results),
+            "successes": sum(r.regrasps > 0 and r.success for r in results),
+        },
         "records": [
             {
                 "seed": r.seed,
@@ -116,6 +121,7 @@ def summarize(
                 "failure_reason": r.failure_reason,
                 "failure_detail": r.failure_detail,
                 "attempts": r.attempts,
+                "regrasps": r.regrasps,
                 "steps": r.steps,
             }
             for r in results
@@ -347,6 +353,12 @@ def add_policy_flags(p: argparse.ArgumentParser) -> None:
         help="a release goal in collision is retried this much higher (m) per such failure (0 off)",
     )
     p.add_argument(
+        "--regrasps",
+        type=int,
+        default=None,
+        help="start-overs after a lift that left the object behind (default 2, 0 off)",
+    )
+    p.add_argument(
         "--no-reuse-prediction",
         action="store_true",
         help="predict again after an attempt that moved nothing (a deterministic model repeats itself)",
@@ -373,6 +385,8 @@ def policy_from_flags(base: PolicyConfig, args: argparse.Namespace) -> PolicyCon
         c.reuse_unchanged_prediction = False
     if args.release_raise is not None:
         c.release_raise = args.release_raise
+    if args.regrasps is not None:
+        c.regrasps = args.regrasps
     return c
 
 

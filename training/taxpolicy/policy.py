@@ -28,6 +28,16 @@ Execution heuristics (reference/taxpose-facts.md section 4), each switchable in 
   raises the following attempts' targets by this much more (world z). A place predicted a few cm
   into its support (put_knife's on-edge knife has 8 mm of clearance) then releases from just above
   it instead of using up its attempts on jitter around the same colliding goal.
+* ``regrasps`` (ours, not the paper's): after the phase that follows a grasp (the lift), the
+  fingers' width (the two finger positions summed, what a real gripper's width sensor reads) tells
+  whether the object came along. A grasp that missed pinches the object's edge outside the attach
+  region (put_money: 5-13 mm right after the close, against 10-54 mm for a held stack, so the
+  close alone does not tell), and on the lift the object slips out and the fingers close on
+  nothing: under ``regrasp_width``. The hand then opens where it is, returns to the start pose,
+  and the rollout starts over from the first phase, predicted afresh, every phase up to the grasp
+  jittered as a retried attempt is; at most ``regrasps`` times per rollout. Without it a missed
+  grasp runs every later phase with an empty hand. The camera does not tell as reliably: a knife
+  lifted out of its block shows its blade only once lifted, near where the handle was seen.
 
 No per-task hacks. Failure reasons (``REASONS``) are recorded per attempt and per rollout.
 """
@@ -69,6 +79,10 @@ class PolicyConfig:
     reuse_unchanged_prediction: bool = True
     # m per goal-in-collision failure of a release (module docstring); 0 disables.
     release_raise: float = 0.02
+    # Start-overs per rollout after a lift that left its object behind, and the finger width (m,
+    # both fingers) under which the hand holds nothing (module docstring); 0 start-overs disables.
+    regrasps: int = 2
+    regrasp_width: float = 0.002
     gripper_only: bool = False
     wrist_camera: bool = True
     image_size: int = 128
@@ -230,6 +244,7 @@ class RolloutResult:
     failure_detail: str | None = None
     attempts: list[int] = field(default_factory=list)
     attempt_failures: list[dict[str, Any]] = field(default_factory=list)
+    regrasps: int = 0
     steps: int = 0
     predictions: int = 0
     predict_s: float = 0.0
@@ -289,15 +304,22 @@ class TaxPolicy:
             res.wall_s = time.perf_counter() - t0
             return res
 
-        for k, (grip, ignore) in enumerate(aux):
+        home = np.asarray(obs["gripper_pose"], np.float64)
+        rejitter = 0  # phases below this index jitter from their first attempt (a start-over)
+        grasped = -1  # the latest phase that closed the hand for the next phase to carry
+        k = 0
+        while k < len(aux):
+            grip, ignore = aux[k]
             done_phase = False
             last_reason, last_detail = "motion_planning_failure", None
             holding = not grip and k > 0 and not aux[k - 1][0]
             releasing = grip and k > 0 and not aux[k - 1][0]
             raises = 0
-            res.attempts.append(0)
+            if len(res.attempts) == k:
+                res.attempts.append(0)
             t_hat: np.ndarray | None = None
-            for attempt in range(max(1, cfg.max_attempts)):
+            first = int(k < rejitter)
+            for attempt in range(first, max(1, cfg.max_attempts) + first):
                 res.attempts[k] += 1
                 if t_hat is None or not cfg.reuse_unchanged_prediction:
                     tp = time.perf_counter()
@@ -354,5 +376,28 @@ class TaxPolicy:
                 break
             if not done_phase:
                 return fail(k, last_reason, last_detail)
-            res.phases_completed = k + 1
+            # Phase k carried what phase k-1 grasped: did it come along?
+            if (
+                grasped == k - 1
+                and res.regrasps < cfg.regrasps
+                and float(np.sum(obs["finger_positions"])) < cfg.regrasp_width
+            ):
+                # Open where the lift ended, then go home with collisions checked.
+                for pose, ignore_home in ((obs["gripper_pose"], True), (home, False)):
+                    obs, _, terminated, truncated, info = self._step(
+                        env, np.asarray(pose, np.float64), True, ignore_home
+                    )
+                    res.steps += 1
+                    if terminated or truncated:
+                        return fail(k, "terminated", None)
+                    if info.get("failure"):
+                        return fail(k, classify(info), str(info["failure"]))
+                res.regrasps += 1
+                rejitter, grasped, k = k, -1, 0
+                continue
+            carries = k + 1 < len(phases) and bool(phases[k + 1]["action_objects"])
+            if k > 0 and aux[k - 1][0] and not grip and carries:
+                grasped = k
+            res.phases_completed = max(res.phases_completed, k + 1)
+            k += 1
         return fail(len(phases) - 1, "final_phase_no_success", None)

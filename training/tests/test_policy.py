@@ -240,8 +240,10 @@ def test_policy_flags_override_the_run_config():
     add_policy_flags(p)
     base = PolicyConfig()
     assert policy_from_flags(base, p.parse_args([])) == base
-    c = policy_from_flags(base, p.parse_args(["--no-reuse-prediction", "--no-jitter", "--attempts", "3"]))
-    assert not c.reuse_unchanged_prediction and not c.jitter and c.max_attempts == 3
+    c = policy_from_flags(
+        base, p.parse_args(["--no-reuse-prediction", "--no-jitter", "--attempts", "3", "--regrasps", "0"])
+    )
+    assert not c.reuse_unchanged_prediction and not c.jitter and c.max_attempts == 3 and c.regrasps == 0
     assert base.reuse_unchanged_prediction and base.jitter  # the base is not changed
 
 
@@ -278,3 +280,42 @@ def test_a_release_in_collision_is_retried_higher(raise_m):
         assert not r.success and r.attempts[-1] == 4 and r.failure_phase_name == "place"
     else:
         assert r.success and r.attempts[-1] == 4
+
+
+class MissedGraspOracle(OraclePredictor):
+    """The expert's waypoints, with the first grasp moved ``back`` m along the approach axis: the
+    fingertips close on the object's edge, outside the attach region, and lift nothing."""
+
+    def __init__(self, back: float) -> None:
+        super().__init__()
+        self.back, self.missed = back, False
+
+    def __call__(self, clouds, phase_index, obs):
+        t = super().__call__(clouds, phase_index, obs)
+        if phase_index == 1 and not self.missed:
+            self.missed = True
+            shift = np.eye(4)
+            shift[2, 3] = -self.back
+            t = self.poses[1] @ shift @ np.linalg.inv(np.asarray(obs["gripper_pose"], np.float64))
+        return t
+
+
+@pytest.mark.parametrize("regrasps", [0, 2])
+def test_a_grasp_left_behind_is_started_over(regrasps):
+    # put_money: a grasp 2 cm short pinches the stack's edge (5-6 mm between the fingers, a held
+    # stack 10-54 mm) and the lift leaves it behind. After the lift the fingers read at most
+    # 0.01 mm on such misses (seeds 0-3), at least 10 mm holding the stack (bound: 2 mm).
+    cfg = PolicyConfig(image_size=IMG, regrasps=regrasps)
+    env = CountingEnv(make_env("put_money_in_safe", cfg))
+    seed = eval_seeds(1)[0]
+    home = env.reset(seed=seed)[0]["gripper_pose"]
+    r = TaxPolicy(MissedGraspOracle(0.02), cfg).rollout(env, seed)
+    if regrasps == 0:
+        assert not r.success and r.regrasps == 0 and r.failure_phase_name == "place"
+        assert r.attempts == [1] * 5
+        return
+    # pregrasp, grasp, lift; open in place, home; pregrasp, grasp, lift, preplace, place.
+    assert r.success and r.regrasps == 1 and r.attempts == [2, 2, 2, 1, 1] and len(env.poses) == 10
+    # The hand opens where the lift left it (action repeat: within 5 mm), then goes home.
+    assert np.linalg.norm(env.poses[3][:3, 3] - env.poses[2][:3, 3]) < 0.005
+    np.testing.assert_array_equal(env.poses[4], home)
