@@ -384,10 +384,15 @@ class TaxPolicy:
             ):
                 # Open where the lift ended, then go home with collisions checked.
                 for pose, ignore_home in ((obs["gripper_pose"], True), (home, False)):
-                    obs, _, terminated, truncated, info = self._step(
+                    obs, reward, terminated, truncated, info = self._step(
                         env, np.asarray(pose, np.float64), True, ignore_home
                     )
                     res.steps += 1
+                    # What the pinch dragged along can still fall where the task wants it.
+                    if info.get("success") or reward >= 1.0:
+                        res.success = True
+                        res.wall_s = time.perf_counter() - t0
+                        return res
                     if terminated or truncated:
                         return fail(k, "terminated", None)
                     if info.get("failure"):
