@@ -31,7 +31,7 @@ Execution heuristics (reference/taxpose-facts.md section 4), each switchable in 
 * ``regrasps`` (ours, not the paper's): after the phase that follows a grasp (the lift), the
   fingers' width (the two finger positions summed, what a real gripper's width sensor reads) tells
   whether the object came along. A grasp that missed pinches the object's edge outside the attach
-  region (put_money: 5-13 mm right after the close, against 10-54 mm for a held stack, so the
+  region (put_money: 5-13 mm right after the close, against 10-73 mm for a held stack, so the
   close alone does not tell), and on the lift the object slips out and the fingers close on
   nothing: under ``regrasp_width``. The hand then opens where it is, returns to the start pose,
   and the rollout starts over from the first phase, predicted afresh, every phase up to the grasp
@@ -383,6 +383,7 @@ class TaxPolicy:
                 and float(np.sum(obs["finger_positions"])) < cfg.regrasp_width
             ):
                 # Open where the lift ended, then go home with collisions checked.
+                res.regrasps += 1
                 for pose, ignore_home in ((obs["gripper_pose"], True), (home, False)):
                     obs, reward, terminated, truncated, info = self._step(
                         env, np.asarray(pose, np.float64), True, ignore_home
@@ -397,7 +398,6 @@ class TaxPolicy:
                         return fail(k, "terminated", None)
                     if info.get("failure"):
                         return fail(k, classify(info), str(info["failure"]))
-                res.regrasps += 1
                 rejitter, grasped, k = k, -1, 0
                 continue
             carries = k + 1 < len(phases) and bool(phases[k + 1]["action_objects"])

@@ -303,7 +303,7 @@ class MissedGraspOracle(OraclePredictor):
 @pytest.mark.parametrize("regrasps", [0, 2])
 def test_a_grasp_left_behind_is_started_over(regrasps):
     # put_money: a grasp 2 cm short pinches the stack's edge (5-6 mm between the fingers, a held
-    # stack 10-54 mm) and the lift leaves it behind. After the lift the fingers read at most
+    # stack 10-73 mm) and the lift leaves it behind. After the lift the fingers read at most
     # 0.01 mm on such misses (seeds 0-3), at least 10 mm holding the stack (bound: 2 mm).
     cfg = PolicyConfig(image_size=IMG, regrasps=regrasps)
     env = CountingEnv(make_env("put_money_in_safe", cfg))
