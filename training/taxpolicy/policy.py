@@ -298,6 +298,11 @@ class TaxPolicy:
                 f"predictor {self.predictor.n_phases}"
             )
 
+        def succeed() -> RolloutResult:
+            res.success = True
+            res.wall_s = time.perf_counter() - t0
+            return res
+
         def fail(k: int, reason: str, detail: str | None) -> RolloutResult:
             res.failure_phase, res.failure_phase_name = k, phases[k]["name"]
             res.failure_reason, res.failure_detail = reason, detail
@@ -357,9 +362,8 @@ class TaxPolicy:
                         t_hat = None
                     res.steps += 1
                 if info.get("success") or reward >= 1.0:
-                    res.success, res.phases_completed = True, k + 1
-                    res.wall_s = time.perf_counter() - t0
-                    return res
+                    res.phases_completed = k + 1
+                    return succeed()
                 if info.get("failure"):
                     last_reason, last_detail = classify(info), str(info["failure"])
                     if releasing and info.get("failure_kind") == "goal_in_collision":
@@ -391,9 +395,7 @@ class TaxPolicy:
                     res.steps += 1
                     # What the pinch dragged along can still fall where the task wants it.
                     if info.get("success") or reward >= 1.0:
-                        res.success = True
-                        res.wall_s = time.perf_counter() - t0
-                        return res
+                        return succeed()
                     if terminated or truncated:
                         return fail(k, "terminated", None)
                     if info.get("failure"):
