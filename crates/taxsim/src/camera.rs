@@ -1,20 +1,16 @@
-//! Pinhole cameras rendered by ray casting: depth in metres, per-pixel segmentation labels and
-//! Lambert-shaded RGB from each body's colour, plus back-projection to a fused world-frame
-//! point cloud.
+//! Pinhole cameras and what they see: camera specs and mounts, the [`SceneSnapshot`] that
+//! [`crate::render`] turns into depth, labels and RGB, and back-projection to a fused
+//! world-frame point cloud.
 //!
-//! Rendering works on a [`SceneSnapshot`] (shapes, poses and labels copied out of the physics
-//! world), so any recorded frame can be rendered after the fact; a parry BVH over the snapshot's
-//! AABBs answers the rays, rows in parallel with rayon.
+//! A snapshot holds shapes, poses and labels copied out of the physics world, so any recorded
+//! frame can be rendered after the fact.
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
-use rapier3d::parry::partitioning::{Bvh, BvhBuildStrategy};
-use rapier3d::parry::query::Ray;
 use rapier3d::prelude::{Pose, SharedShape};
 use rayon::prelude::*;
 use taxpose_core::{CameraImage, PointCloud};
 
-use crate::convert::{to_na, to_pose, to_vec};
-use crate::labels::LabelMap;
+use crate::convert::to_pose;
 use crate::scene::WORKSPACE_CENTER;
 
 /// Where a camera is mounted.
@@ -141,106 +137,6 @@ pub struct SceneSnapshot {
     pub items: Vec<RenderItem>,
     /// Pose of `panda_hand`, for hand-mounted cameras.
     pub hand: Isometry3<f64>,
-}
-
-/// Direction of the light for Lambert shading (from above, slightly in front).
-fn light_dir() -> Vector3<f64> {
-    Vector3::new(0.3, -0.2, 1.0).normalize()
-}
-
-/// Renders one camera.
-pub fn render(
-    snapshot: &SceneSnapshot,
-    bvh: &Bvh,
-    camera: &CameraSpec,
-    labels: &LabelMap,
-) -> CameraImage {
-    let pose = camera.pose(&snapshot.hand);
-    let [fx, fy, cx, cy] = camera.intrinsics();
-    let (w, h) = (camera.width as usize, camera.height as usize);
-    let origin = to_vec(&pose.translation.vector);
-    let rot = pose.rotation;
-    let light = light_dir();
-    let far = camera.far as f32;
-    let rows: Vec<(Vec<u8>, Vec<f32>, Vec<i32>)> = (0..h)
-        .into_par_iter()
-        .map(|v| {
-            let mut rgb = vec![0u8; w * 3];
-            let mut depth = vec![0f32; w];
-            let mut lab = vec![-1i32; w];
-            for u in 0..w {
-                // Unit forward component: the time of impact is the planar depth.
-                let d_cam =
-                    Vector3::new((u as f64 + 0.5 - cx) / fx, (v as f64 + 0.5 - cy) / fy, 1.0);
-                let dir = rot * d_cam;
-                let ray = Ray::new(origin, to_vec(&dir));
-                // The callback keeps the normal of the nearest hit so far: one shape test per
-                // candidate leaf instead of a second cast for the winner.
-                let normal = std::cell::Cell::new(rapier3d::math::Vector::Z);
-                let hit = bvh.cast_ray(&ray, far, |leaf, best| {
-                    let it = &snapshot.items[leaf as usize];
-                    let i = it
-                        .shape
-                        .cast_ray_and_get_normal(&it.pose, &ray, best, true)?;
-                    normal.set(i.normal);
-                    Some(i.time_of_impact)
-                });
-                if let Some((leaf, toi)) = hit {
-                    let it = &snapshot.items[leaf as usize];
-                    let n = to_na(normal.get());
-                    let n = if n.dot(&dir) > 0.0 { -n } else { n };
-                    let shade = 0.3 + 0.7 * n.dot(&light).max(0.0);
-                    let c = labels.color(it.label);
-                    for k in 0..3 {
-                        rgb[u * 3 + k] =
-                            (c[k] as f64 * shade * 255.0).round().clamp(0.0, 255.0) as u8;
-                    }
-                    depth[u] = toi;
-                    lab[u] = it.label;
-                }
-            }
-            (rgb, depth, lab)
-        })
-        .collect();
-    let mut img = CameraImage {
-        camera: camera.name.clone(),
-        width: camera.width,
-        height: camera.height,
-        rgb: Vec::with_capacity(w * h * 3),
-        depth: Vec::with_capacity(w * h),
-        labels: Vec::with_capacity(w * h),
-        intrinsics: [fx, fy, cx, cy],
-        extrinsics: pose,
-    };
-    for (r, d, l) in rows {
-        img.rgb.extend(r);
-        img.depth.extend(d);
-        img.labels.extend(l);
-    }
-    img
-}
-
-/// The BVH over a snapshot's shapes.
-pub fn build_bvh(snapshot: &SceneSnapshot) -> Bvh {
-    let aabbs: Vec<_> = snapshot
-        .items
-        .iter()
-        .map(|i| i.shape.compute_aabb(&i.pose))
-        .collect();
-    Bvh::from_leaves(BvhBuildStrategy::Binned, &aabbs)
-}
-
-/// Renders every camera of `cameras` over one shared BVH.
-pub fn render_all(
-    snapshot: &SceneSnapshot,
-    cameras: &[CameraSpec],
-    labels: &LabelMap,
-) -> Vec<CameraImage> {
-    let bvh = build_bvh(snapshot);
-    cameras
-        .iter()
-        .map(|c| render(snapshot, &bvh, c, labels))
-        .collect()
 }
 
 /// World-frame points of every pixel that hit something, with colour and label.

@@ -14,6 +14,7 @@ pub mod error;
 pub mod labels;
 pub mod physics;
 pub mod png_export;
+pub mod render;
 pub mod replay;
 pub mod robot;
 pub mod scene;

@@ -3,10 +3,10 @@ use planner::robot::HOME;
 use rapier3d::prelude::SharedShape;
 use taxpose_core::LabelKind;
 use taxsim::camera::{
-    backproject, build_bvh, default_cameras, item, look_at, render, render_all, CameraSpec, Mount,
-    SceneSnapshot,
+    backproject, default_cameras, item, look_at, CameraSpec, Mount, SceneSnapshot,
 };
 use taxsim::labels::LabelMap;
+use taxsim::render::{render, render_all};
 use taxsim::scene::{cuboid, table, BodyKind, ObjectSpec, Part, TABLE_TOP_Z};
 use taxsim::{PhysicsSettings, Sim};
 
@@ -32,7 +32,7 @@ fn depth_of_a_box_face_matches_the_analytic_plane() {
         mount: Mount::World(look_at([0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])),
         far: 5.0,
     };
-    let img = render(&snapshot, &build_bvh(&snapshot), &cam, &labels);
+    let img = render(&snapshot, &cam, &labels);
     let [fx, fy, cx, cy] = img.intrinsics;
     let mut on_box = 0;
     for v in 0..48usize {
@@ -114,4 +114,75 @@ fn cloud_labels_match_the_objects_they_came_from() {
     // The wrist camera sees the gripper's fingers or the table below.
     let wrist = images.iter().find(|i| i.camera == "wrist").unwrap();
     assert!(wrist.labels.iter().any(|&l| l >= 0));
+}
+
+/// The nearest hit over every item, by parry, with no culling: what a pixel must show, as the
+/// hit time, the label and whether parry casts that shape exactly (cuboids and balls; cylinders
+/// and capsules go through GJK, a few millimetres off at rims).
+fn brute_force(
+    snapshot: &SceneSnapshot,
+    origin: Vector3<f64>,
+    dir: Vector3<f64>,
+    far: f32,
+) -> Option<(f32, i32, bool)> {
+    let v = |x: Vector3<f64>| rapier3d::math::Vector::new(x.x as f32, x.y as f32, x.z as f32);
+    let ray = rapier3d::parry::query::Ray::new(v(origin), v(dir));
+    snapshot
+        .items
+        .iter()
+        .filter_map(|it| {
+            let t = it.shape.cast_ray(&it.pose, &ray, far, true)?;
+            let exact = it.shape.as_cuboid().is_some() || it.shape.as_ball().is_some();
+            Some((t, it.label, exact))
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+}
+
+#[test]
+fn every_task_scene_renders_as_a_brute_force_cast_sees_it() {
+    // All five cameras on one scene of each task with the arm at home. Every pixel shows the
+    // nearest item's label at its hit time (to 0.01 mm where parry is exact, 5 mm where it is
+    // not), except where two items meet within a millimetre or a ray grazes an edge: at most 6
+    // of 11,520 pixels in any task when measured, and 0.5% allowed.
+    let size = 48usize;
+    let config = taxsim::EnvConfig {
+        image_size: size as u32,
+        ..taxsim::EnvConfig::default()
+    };
+    for task in taxsim::tasks::names() {
+        let mut env = taxsim::Env::new(task, config.clone()).unwrap();
+        env.reset(3).unwrap();
+        let sim = env.sim().unwrap();
+        let snapshot = sim.snapshot();
+        let cameras = default_cameras(size as u32);
+        let images = render_all(&snapshot, &cameras, &sim.labels);
+        let (mut pixels, mut differ) = (0, 0);
+        for (cam, img) in cameras.iter().zip(&images) {
+            let pose = cam.pose(&snapshot.hand);
+            let [fx, fy, cx, cy] = img.intrinsics;
+            for v in 0..size {
+                for u in 0..size {
+                    let i = v * size + u;
+                    let d =
+                        Vector3::new((u as f64 + 0.5 - cx) / fx, (v as f64 + 0.5 - cy) / fy, 1.0);
+                    let (o, dir) = (pose.translation.vector, pose.rotation * d);
+                    let got = (img.depth[i], img.labels[i]);
+                    pixels += 1;
+                    let same = match brute_force(&snapshot, o, dir, cam.far as f32) {
+                        None => got.1 == -1,
+                        Some((t, l, exact)) => {
+                            got.1 == l && (got.0 - t).abs() < if exact { 1e-5 } else { 5e-3 }
+                        }
+                    };
+                    if !same {
+                        differ += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            differ * 200 <= pixels,
+            "{task}: {differ} of {pixels} pixels differ"
+        );
+    }
 }

@@ -4,8 +4,9 @@
 use taxpose_core::{CameraConfig, Frame, Observation};
 
 use super::Env;
-use crate::camera::{default_cameras, fuse, render_all, CameraSpec, Mount};
+use crate::camera::{default_cameras, fuse, CameraSpec, Mount};
 use crate::error::{SimError, SimResult};
+use crate::render::render_all;
 
 /// The cameras called `names`, in that order, at `image_size` pixels square.
 pub(super) fn select_cameras(names: &[String], image_size: u32) -> SimResult<Vec<CameraSpec>> {
