@@ -250,7 +250,7 @@ impl PyEpisode {
 
     /// Writes the episode as MCAP. observations: "all" | "keyframes" | "none"; images: write
     /// camera images too; compression_level: zstd level (0 = default) or None (uncompressed).
-    #[pyo3(signature = (path, observations="all", images=true, compression_level=Some(3)))]
+    #[pyo3(signature = (path, observations="all", images=true, compression_level=Some(1)))]
     fn write(
         &self,
         py: Python<'_>,

@@ -5,7 +5,7 @@
 //! A snapshot holds shapes, poses and labels copied out of the physics world, so any recorded
 //! frame can be rendered after the fact.
 
-use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::prelude::{Pose, SharedShape};
 use rayon::prelude::*;
 use taxpose_core::{CameraImage, PointCloud};
@@ -143,19 +143,36 @@ pub struct SceneSnapshot {
 pub fn backproject(image: &CameraImage) -> PointCloud {
     let [fx, fy, cx, cy] = image.intrinsics;
     let w = image.width as usize;
-    let mut cloud = PointCloud::default();
-    for (i, (&d, &l)) in image.depth.iter().zip(&image.labels).enumerate() {
-        if l < 0 || d <= 0.0 {
-            continue;
+    let hit = |i: usize| image.labels[i] >= 0 && image.depth[i] > 0.0;
+    let n = (0..image.labels.len()).filter(|&i| hit(i)).count();
+    let mut cloud = PointCloud {
+        xyz: Vec::with_capacity(n),
+        rgb: Vec::with_capacity(n),
+        labels: Vec::with_capacity(n),
+    };
+    if w == 0 {
+        return cloud;
+    }
+    // A pixel's point is t + depth * R (x, y, 1): the rows of R are taken apart once.
+    let rot = image.extrinsics.rotation.to_rotation_matrix().into_inner();
+    let t = image.extrinsics.translation.vector;
+    let xs: Vec<Vector3<f64>> = (0..w)
+        .map(|u| rot.column(0) * ((u as f64 + 0.5 - cx) / fx))
+        .collect();
+    for (v, row) in image.labels.chunks(w).enumerate() {
+        let r = rot.column(1) * ((v as f64 + 0.5 - cy) / fy) + rot.column(2);
+        for (u, &l) in row.iter().enumerate() {
+            let i = v * w + u;
+            if !hit(i) {
+                continue;
+            }
+            let p = t + (xs[u] + r) * image.depth[i] as f64;
+            cloud.xyz.push([p.x as f32, p.y as f32, p.z as f32]);
+            cloud
+                .rgb
+                .push([image.rgb[i * 3], image.rgb[i * 3 + 1], image.rgb[i * 3 + 2]]);
+            cloud.labels.push(l);
         }
-        let (u, v) = ((i % w) as f64, (i / w) as f64);
-        let d = d as f64;
-        let p = image.extrinsics * Point3::new(d * (u + 0.5 - cx) / fx, d * (v + 0.5 - cy) / fy, d);
-        cloud.xyz.push([p.x as f32, p.y as f32, p.z as f32]);
-        cloud
-            .rgb
-            .push([image.rgb[i * 3], image.rgb[i * 3 + 1], image.rgb[i * 3 + 2]]);
-        cloud.labels.push(l);
     }
     cloud
 }
