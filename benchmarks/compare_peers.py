@@ -19,8 +19,8 @@ Run it with the project's venv (it imports pytax and numpy). The peer scripts in
   Open3D's ``farthest_point_down_sample``.
 * ``procrustes``: 10,000 weighted Procrustes problems of 512 points (``pytax.procrustes_batch``)
   against numpy's batched einsum + SVD, in this process on the same arrays.
-* ``demos``: 100 pick_and_lift expert demos with keyframe rendering (``pytax.generate_demos``);
-  ours only.
+* ``demos``: 100 pick_and_lift expert demos with keyframe rendering (``pytax.generate_demos``),
+  with one worker and with two; ours only.
 
 A machine shared with other work slows both sides; every result records the load average.
 """
@@ -166,11 +166,13 @@ def procrustes(repeats: int) -> dict[str, Any]:
 def demos() -> dict[str, Any]:
     import pytax
 
-    with tempfile.TemporaryDirectory() as d:
-        t0 = time.perf_counter()
-        pytax.generate_demos("pick_and_lift", 100, 0, d, jobs=1)
-        wall = time.perf_counter() - t0
-    return {"pick_and_lift_100_demos_s": wall}
+    out = {}
+    for jobs, key in ((1, "pick_and_lift_100_demos_s"), (2, "pick_and_lift_100_demos_jobs2_s")):
+        with tempfile.TemporaryDirectory() as d:
+            t0 = time.perf_counter()
+            pytax.generate_demos("pick_and_lift", 100, 0, d, jobs=jobs)
+            out[key] = time.perf_counter() - t0
+    return out
 
 
 def setup(python: Path) -> int:

@@ -77,7 +77,8 @@ fn demos(c: &mut Criterion) {
     g.bench_function("pick_and_lift_128px", |b| {
         b.iter(|| {
             seed += 1;
-            black_box(run_expert(&mut env, seed).unwrap())
+            // A seed the expert cannot solve costs its time all the same.
+            black_box(run_expert(&mut env, seed).ok())
         })
     });
     g.finish();

@@ -1,0 +1,77 @@
+"""One TAX-Pose prediction at batch 1: its latency and where torch spends it.
+
+Usage: python training/benchmarks/inference_profile.py [--task pick_and_lift] [--config cpu]
+[--no-rgb] [--threads 1] [--repeats 30] [--seed 0]. The observation is the first one a rollout asks the
+model about (scene seed 1,000,000); the weights are untrained, which costs the same as trained.
+Prints the median latency of ``ModelPredictor`` (extraction of the clouds excluded) and torch's
+operator table over ten predictions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from typing import Any
+
+import torch
+from torch.profiler import ProfilerActivity, profile
+
+from taxpolicy.config import get_config
+from taxpolicy.model import build_model
+from taxpolicy.policy import ModelPredictor, PolicyConfig, TaxPolicy, make_env
+
+
+class FirstCall:
+    """Passes predictions through and keeps the first call's arguments."""
+
+    def __init__(self, inner: ModelPredictor) -> None:
+        self.inner, self.n_phases, self.use_rgb = inner, inner.n_phases, inner.use_rgb
+        self.first: tuple[Any, ...] | None = None
+
+    def __call__(self, clouds: dict, phase_index: int, obs: dict) -> Any:
+        if self.first is None:
+            self.first = (clouds, phase_index, obs)
+        return self.inner(clouds, phase_index, obs)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--task", default="pick_and_lift")
+    p.add_argument("--config", default="cpu")
+    p.add_argument("--rgb", action=argparse.BooleanOptionalAction, default=True, help="RGB fusion (ours)")
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--repeats", type=int, default=30)
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args()
+    torch.set_num_threads(args.threads)
+    policy_cfg = PolicyConfig(image_size=128, max_attempts=1)
+    env = make_env(args.task, policy_cfg)
+    cfg = get_config(args.config)
+    cfg.model.n_phases = len(env.phases)
+    cfg.model.use_rgb = args.rgb
+    torch.manual_seed(args.seed)
+    predictor = ModelPredictor(build_model(cfg.model).eval())
+    probe = FirstCall(predictor)
+    TaxPolicy(probe, policy_cfg).rollout(env, 1_000_000)
+    assert probe.first is not None, "the rollout asked the model nothing"
+    for _ in range(3):
+        predictor(*probe.first)
+    times = []
+    for _ in range(args.repeats):
+        t = time.perf_counter()
+        predictor(*probe.first)
+        times.append(1000 * (time.perf_counter() - t))
+    print(
+        f"{args.task}, {cfg.name} config ({cfg.model.n_points} points, rgb={cfg.model.use_rgb}), "
+        f"{args.threads} thread(s): median {statistics.median(times):.1f} ms per prediction "
+        f"over {args.repeats}"
+    )
+    with profile(activities=[ProfilerActivity.CPU]) as prof:
+        for _ in range(10):
+            predictor(*probe.first)
+    print(prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=15))
+
+
+if __name__ == "__main__":
+    main()
