@@ -186,3 +186,61 @@ fn every_task_scene_renders_as_a_brute_force_cast_sees_it() {
         );
     }
 }
+
+#[test]
+fn shapes_without_an_analytic_test_render_through_parry() {
+    // A convex hull (a pyramid) beside a ball: the hull goes through parry's generic cast in
+    // the world frame, and both show where a brute-force cast sees them.
+    let mut labels = LabelMap::default();
+    let hull_id = labels.add("pyramid", LabelKind::Object, false, [0.0, 1.0, 0.0]);
+    let ball_id = labels.add("ball", LabelKind::Object, false, [0.0, 0.0, 1.0]);
+    let pts = [
+        [-0.1, -0.1, 0.0],
+        [0.1, -0.1, 0.0],
+        [0.1, 0.1, 0.0],
+        [-0.1, 0.1, 0.0],
+        [0.0, 0.0, 0.15],
+    ]
+    .map(|p: [f32; 3]| rapier3d::math::Vector::new(p[0], p[1], p[2]));
+    let hull = SharedShape::convex_hull(&pts).unwrap();
+    let snapshot = SceneSnapshot {
+        items: vec![
+            item(hull, &Isometry3::translation(-0.1, 0.05, 0.0), hull_id),
+            item(
+                SharedShape::ball(0.06),
+                &Isometry3::translation(0.15, 0.0, 0.05),
+                ball_id,
+            ),
+        ],
+        hand: Isometry3::identity(),
+    };
+    let cam = CameraSpec {
+        name: "oblique".into(),
+        width: 64,
+        height: 64,
+        fov_y: 50f64.to_radians(),
+        mount: Mount::World(look_at([0.5, -0.4, 0.6], [0.0, 0.0, 0.05], [0.0, 0.0, 1.0])),
+        far: 5.0,
+    };
+    let img = render(&snapshot, &cam, &labels);
+    let pose = cam.pose(&snapshot.hand);
+    let [fx, fy, cx, cy] = img.intrinsics;
+    let (mut seen, mut differ) = ([0; 2], 0);
+    for v in 0..64usize {
+        for u in 0..64usize {
+            let i = v * 64 + u;
+            let d = Vector3::new((u as f64 + 0.5 - cx) / fx, (v as f64 + 0.5 - cy) / fy, 1.0);
+            let want = brute_force(&snapshot, pose.translation.vector, pose.rotation * d, 5.0);
+            let same = match want {
+                None => img.labels[i] == -1,
+                Some((t, l, _)) => img.labels[i] == l && (img.depth[i] - t).abs() < 1e-4,
+            };
+            differ += usize::from(!same);
+            for (k, id) in [hull_id, ball_id].into_iter().enumerate() {
+                seen[k] += usize::from(img.labels[i] == id);
+            }
+        }
+    }
+    assert!(seen[0] > 50 && seen[1] > 50, "pixels on each: {seen:?}");
+    assert!(differ * 200 <= 64 * 64, "{differ} pixels differ");
+}

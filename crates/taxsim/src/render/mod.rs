@@ -2,9 +2,9 @@
 //! Lambert-shaded RGB from each body's colour.
 //!
 //! Each solid is projected into each camera once, and only the pixels inside its screen
-//! rectangle are cast against it, into a depth buffer. A scene of a few dozen primitives then
-//! costs a handful of analytic ray tests per pixel and no tree walk; the winner's normal is taken
-//! once per pixel afterwards. Cameras are cut into bands of rows, rendered in parallel by rayon.
+//! rectangle are cast against it, into a depth buffer that keeps the nearest hit's shade. A scene
+//! of a few dozen primitives then costs one or two analytic ray tests per pixel and no tree walk.
+//! Cameras are cut into bands of rows, rendered in parallel by rayon.
 
 mod solid;
 
@@ -39,28 +39,8 @@ impl Prepared {
         for it in &snapshot.items {
             let solid = Solid::new(&it.shape, &it.pose);
             let world = to_iso(&it.pose);
-            let c = match solid.local_corners() {
-                Some(c) => c.map(|p| world * Point3::from(p.cast::<f64>())),
-                None => {
-                    let b = it.shape.compute_aabb(&it.pose);
-                    std::array::from_fn(|i| {
-                        let pick = |bit: usize, lo: f32, hi: f32| {
-                            if i & bit == 0 {
-                                lo as f64
-                            } else {
-                                hi as f64
-                            }
-                        };
-                        Point3::new(
-                            pick(1, b.mins.x, b.maxs.x),
-                            pick(2, b.mins.y, b.maxs.y),
-                            pick(4, b.mins.z, b.maxs.z),
-                        )
-                    })
-                }
-            };
+            corners.push(solid.world_corners(&world));
             solids.push((solid, world, it.label));
-            corners.push(c);
         }
         Self { solids, corners }
     }

@@ -6,7 +6,7 @@
 //! the camera frame, so `t` is the planar depth. Rotations keep `t`, so each test runs in the
 //! solid's frame. An origin inside a solid hits at `t = 0` (parry's `solid = true`).
 
-use nalgebra::Vector3;
+use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::parry::query::Ray;
 use rapier3d::prelude::{Pose, SharedShape};
 
@@ -66,16 +66,18 @@ impl Solid {
         }
     }
 
-    /// Corners of a box around the solid in its own frame; `None` for [`Solid::Other`], which is
-    /// bounded in the world frame instead.
-    pub(crate) fn local_corners(&self) -> Option<[V3; 8]> {
-        let h = match *self {
-            Solid::Cuboid(h) => h,
-            Solid::Ball(r) => V3::repeat(r),
+    /// World-frame corners of a box around the solid, which sits at `world`.
+    pub(crate) fn world_corners(&self, world: &Isometry3<f64>) -> [Point3<f64>; 8] {
+        let (lo, hi) = match *self {
+            Solid::Cuboid(h) => (-h, h),
+            Solid::Ball(r) => (V3::repeat(-r), V3::repeat(r)),
             Solid::Cylinder {
                 half_height,
                 radius,
-            } => V3::new(radius, half_height, radius),
+            } => {
+                let h = V3::new(radius, half_height, radius);
+                (-h, h)
+            }
             Solid::Capsule {
                 a,
                 axis,
@@ -83,13 +85,19 @@ impl Solid {
                 radius,
             } => {
                 let b = a + axis * length;
-                let lo = a.inf(&b) - V3::repeat(radius);
-                let hi = a.sup(&b) + V3::repeat(radius);
-                return Some(box_corners(lo, hi));
+                (
+                    a.inf(&b) - V3::repeat(radius),
+                    a.sup(&b) + V3::repeat(radius),
+                )
             }
-            Solid::Other(..) => return None,
+            Solid::Other(ref shape, ref pose) => {
+                // Parry's world-frame box: the corners need no transform.
+                let b = shape.compute_aabb(pose);
+                let v = |p: rapier3d::math::Vector| Point3::new(p.x as f64, p.y as f64, p.z as f64);
+                return box_corners(v(b.mins), v(b.maxs));
+            }
         };
-        Some(box_corners(-h, h))
+        box_corners(Point3::from(lo.cast()), Point3::from(hi.cast())).map(|p| world * p)
     }
 
     /// The first hit of `o + t d` at `t < best`, in the solid's frame: its time and the
@@ -121,9 +129,9 @@ impl Solid {
     }
 }
 
-fn box_corners(lo: V3, hi: V3) -> [V3; 8] {
+fn box_corners(lo: Point3<f64>, hi: Point3<f64>) -> [Point3<f64>; 8] {
     std::array::from_fn(|i| {
-        V3::new(
+        Point3::new(
             if i & 1 == 0 { lo.x } else { hi.x },
             if i & 2 == 0 { lo.y } else { hi.y },
             if i & 4 == 0 { lo.z } else { hi.z },
