@@ -10,9 +10,10 @@ use rayon::prelude::*;
 use crate::error::{ensure_finite3, CoreError, Result};
 use crate::neighbors::remove_outliers;
 
-/// Below this many points a single thread beats rayon's per-pick fork/join overhead (measured:
-/// 20k points x 1024 picks ran slower on 2 threads than numpy on one).
-const PARALLEL_FPS_MIN_POINTS: usize = 65_536;
+/// Below this many points a single thread beats rayon's per-pick fork/join overhead. Measured on
+/// the 2-vCPU Xeon of 2026-12-19: 100k points x 512 picks take 28 ms on one thread and 37 ms on
+/// two (20k x 1024 was already slower on two threads than numpy on one).
+const PARALLEL_FPS_MIN_POINTS: usize = 262_144;
 const LANES: usize = 8;
 
 /// Farthest point sampling: `n` distinct indices, the first drawn uniformly from `seed`, each
@@ -94,6 +95,11 @@ fn first_unchosen(chosen: &[usize], n: usize) -> usize {
 }
 
 /// dist[j] = min(dist[j], |p_j - c|^2); returns (max dist, lowest index attaining it).
+///
+/// Compiled for AVX2 as well, picked at run time: eight lanes per instruction instead of the
+/// x86-64 baseline's four. The same IEEE operations in the same order (no FMA contraction), so
+/// the picks are the same whichever version runs.
+#[multiversion::multiversion(targets("x86_64+avx2", "x86_64+sse4.1"))]
 fn update_and_argmax(
     dist: &mut [f32],
     xs: &[f32],
@@ -300,7 +306,7 @@ mod tests {
     #[test]
     fn fps_parallel_matches_sequential_rule() {
         // Large enough for the parallel path; compare with a plain reference implementation.
-        let pts: Vec<[f32; 3]> = (0..70_000)
+        let pts: Vec<[f32; 3]> = (0..PARALLEL_FPS_MIN_POINTS + 5_000)
             .map(|i| {
                 let t = i as f32 * 0.37;
                 [t.sin(), (t * 1.3).cos(), (t * 0.11).sin() * 0.5]
