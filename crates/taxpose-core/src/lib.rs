@@ -36,6 +36,7 @@ pub mod dataset;
 pub mod episode;
 pub mod episode_log;
 pub mod error;
+pub mod fps;
 pub mod keyframe;
 pub mod neighbors;
 pub mod phase;

@@ -5,142 +5,11 @@ use std::collections::HashMap;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
+
+pub use crate::fps::farthest_point_sample;
 
 use crate::error::{ensure_finite3, CoreError, Result};
 use crate::neighbors::remove_outliers;
-
-/// Below this many points a single thread beats rayon's per-pick fork/join overhead. Measured on
-/// the 2-vCPU Xeon of 2026-12-19: 100k points x 512 picks take 28 ms on one thread and 37 ms on
-/// two (20k x 1024 was already slower on two threads than numpy on one).
-const PARALLEL_FPS_MIN_POINTS: usize = 262_144;
-const LANES: usize = 8;
-
-/// Farthest point sampling: `n` distinct indices, the first drawn uniformly from `seed`, each
-/// next one the point farthest (squared Euclidean, f32) from all chosen so far. Ties go to the
-/// lowest index, so the result is deterministic for a seed whatever the thread count.
-///
-/// Errors when `n` exceeds the number of points (padding is the data pipeline's job) or a
-/// coordinate is not finite.
-pub fn farthest_point_sample(points: &[[f32; 3]], n: usize, seed: u64) -> Result<Vec<usize>> {
-    if n > points.len() {
-        return Err(CoreError::NotEnoughPoints {
-            requested: n,
-            available: points.len(),
-        });
-    }
-    if n == 0 {
-        return Ok(Vec::new());
-    }
-    ensure_finite3(points, "farthest_point_sample points")?;
-
-    // Structure-of-arrays so the distance update vectorizes.
-    let xs: Vec<f32> = points.iter().map(|p| p[0]).collect();
-    let ys: Vec<f32> = points.iter().map(|p| p[1]).collect();
-    let zs: Vec<f32> = points.iter().map(|p| p[2]).collect();
-    let mut dist = vec![f32::INFINITY; points.len()];
-
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut current = rng.random_range(0..points.len());
-    let mut chosen = Vec::with_capacity(n);
-    chosen.push(current);
-
-    let parallel = points.len() >= PARALLEL_FPS_MIN_POINTS && rayon::current_num_threads() > 1;
-    let chunk = points
-        .len()
-        .div_ceil(rayon::current_num_threads().max(1) * 2);
-    while chosen.len() < n {
-        let c = points[current];
-        let (best_d, best_i) = if parallel {
-            dist.par_chunks_mut(chunk)
-                .enumerate()
-                .map(|(ci, d)| {
-                    let off = ci * chunk;
-                    let end = off + d.len();
-                    let (m, i) =
-                        update_and_argmax(d, &xs[off..end], &ys[off..end], &zs[off..end], c);
-                    (m, i + off)
-                })
-                .reduce(
-                    || (f32::NEG_INFINITY, usize::MAX),
-                    |a, b| {
-                        if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
-                            b
-                        } else {
-                            a
-                        }
-                    },
-                )
-        } else {
-            update_and_argmax(&mut dist, &xs, &ys, &zs, c)
-        };
-        // All remaining points coincide with chosen ones: any unchosen index is as good as another,
-        // but FPS must still return distinct indices.
-        current = if best_d > 0.0 {
-            best_i
-        } else {
-            first_unchosen(&chosen, points.len())
-        };
-        chosen.push(current);
-    }
-    Ok(chosen)
-}
-
-fn first_unchosen(chosen: &[usize], n: usize) -> usize {
-    let mut taken = vec![false; n];
-    for &i in chosen {
-        taken[i] = true;
-    }
-    taken.iter().position(|t| !t).unwrap_or(0)
-}
-
-/// dist[j] = min(dist[j], |p_j - c|^2); returns (max dist, lowest index attaining it).
-///
-/// Compiled for AVX2 as well, picked at run time: eight lanes per instruction instead of the
-/// x86-64 baseline's four. The same IEEE operations in the same order (no FMA contraction), so
-/// the picks are the same whichever version runs.
-#[multiversion::multiversion(targets("x86_64+avx2", "x86_64+sse4.1"))]
-fn update_and_argmax(
-    dist: &mut [f32],
-    xs: &[f32],
-    ys: &[f32],
-    zs: &[f32],
-    c: [f32; 3],
-) -> (f32, usize) {
-    let mut lane_max = [f32::NEG_INFINITY; LANES];
-    let mut d_chunks = dist.chunks_exact_mut(LANES);
-    let mut x_chunks = xs.chunks_exact(LANES);
-    let mut y_chunks = ys.chunks_exact(LANES);
-    let mut z_chunks = zs.chunks_exact(LANES);
-    for (((d, x), y), z) in (&mut d_chunks)
-        .zip(&mut x_chunks)
-        .zip(&mut y_chunks)
-        .zip(&mut z_chunks)
-    {
-        for l in 0..LANES {
-            let dx = x[l] - c[0];
-            let dy = y[l] - c[1];
-            let dz = z[l] - c[2];
-            let m = d[l].min(dx * dx + dy * dy + dz * dz);
-            d[l] = m;
-            lane_max[l] = if m > lane_max[l] { m } else { lane_max[l] };
-        }
-    }
-    let mut best = lane_max.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-    let tail = d_chunks.into_remainder();
-    let base = xs.len() - tail.len();
-    for (l, d) in tail.iter_mut().enumerate() {
-        let j = base + l;
-        let dx = xs[j] - c[0];
-        let dy = ys[j] - c[1];
-        let dz = zs[j] - c[2];
-        *d = d.min(dx * dx + dy * dy + dz * dz);
-        best = best.max(*d);
-    }
-    // A second, branch-light scan for the index keeps the hot loop above vectorizable.
-    let idx = dist.iter().position(|&d| d == best).unwrap_or(0);
-    (best, idx)
-}
 
 /// Voxel-grid down-sampling: one index per occupied voxel of edge `voxel_size`, the point
 /// nearest to the mean of that voxel's points. Voxels are returned in the order their first
@@ -301,33 +170,6 @@ mod tests {
         s.sort_unstable();
         s.dedup();
         assert_eq!(s.len(), 64);
-    }
-
-    #[test]
-    fn fps_parallel_matches_sequential_rule() {
-        // Large enough for the parallel path; compare with a plain reference implementation.
-        let pts: Vec<[f32; 3]> = (0..PARALLEL_FPS_MIN_POINTS + 5_000)
-            .map(|i| {
-                let t = i as f32 * 0.37;
-                [t.sin(), (t * 1.3).cos(), (t * 0.11).sin() * 0.5]
-            })
-            .collect();
-        let got = farthest_point_sample(&pts, 20, 11).unwrap();
-        let mut dist = vec![f32::INFINITY; pts.len()];
-        let mut cur = got[0];
-        let mut want = vec![cur];
-        for _ in 1..20 {
-            for (j, p) in pts.iter().enumerate() {
-                let d = (p[0] - pts[cur][0]).powi(2)
-                    + (p[1] - pts[cur][1]).powi(2)
-                    + (p[2] - pts[cur][2]).powi(2);
-                dist[j] = dist[j].min(d);
-            }
-            let m = dist.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-            cur = dist.iter().position(|&d| d == m).unwrap();
-            want.push(cur);
-        }
-        assert_eq!(got, want);
     }
 
     #[test]
