@@ -116,17 +116,24 @@ fn cloud_labels_match_the_objects_they_came_from() {
     assert!(wrist.labels.iter().any(|&l| l >= 0));
 }
 
-/// The nearest hit over every item, by parry, with no culling: what a pixel must show, as the
-/// hit time, the label and whether parry casts that shape exactly (cuboids and balls; cylinders
-/// and capsules go through GJK, a few millimetres off at rims).
+/// The nearest hit over every item, by parry, with no culling, on the ray of `img`'s pixel
+/// `(u, v)`: what that pixel must show, as the hit time, the label and whether parry casts that
+/// shape exactly (cuboids and balls; cylinders and capsules go through GJK, a few millimetres
+/// off at rims).
 fn brute_force(
     snapshot: &SceneSnapshot,
-    origin: Vector3<f64>,
-    dir: Vector3<f64>,
+    img: &taxpose_core::CameraImage,
+    (u, v): (usize, usize),
     far: f32,
 ) -> Option<(f32, i32, bool)> {
-    let v = |x: Vector3<f64>| rapier3d::math::Vector::new(x.x as f32, x.y as f32, x.z as f32);
-    let ray = rapier3d::parry::query::Ray::new(v(origin), v(dir));
+    let [fx, fy, cx, cy] = img.intrinsics;
+    let d = Vector3::new((u as f64 + 0.5 - cx) / fx, (v as f64 + 0.5 - cy) / fy, 1.0);
+    let (origin, dir) = (
+        img.extrinsics.translation.vector,
+        img.extrinsics.rotation * d,
+    );
+    let f32v = |x: Vector3<f64>| rapier3d::math::Vector::new(x.x as f32, x.y as f32, x.z as f32);
+    let ray = rapier3d::parry::query::Ray::new(f32v(origin), f32v(dir));
     snapshot
         .items
         .iter()
@@ -158,17 +165,12 @@ fn every_task_scene_renders_as_a_brute_force_cast_sees_it() {
         let images = render_all(&snapshot, &cameras, &sim.labels);
         let (mut pixels, mut differ) = (0, 0);
         for (cam, img) in cameras.iter().zip(&images) {
-            let pose = cam.pose(&snapshot.hand);
-            let [fx, fy, cx, cy] = img.intrinsics;
             for v in 0..size {
                 for u in 0..size {
                     let i = v * size + u;
-                    let d =
-                        Vector3::new((u as f64 + 0.5 - cx) / fx, (v as f64 + 0.5 - cy) / fy, 1.0);
-                    let (o, dir) = (pose.translation.vector, pose.rotation * d);
                     let got = (img.depth[i], img.labels[i]);
                     pixels += 1;
-                    let same = match brute_force(&snapshot, o, dir, cam.far as f32) {
+                    let same = match brute_force(&snapshot, img, (u, v), cam.far as f32) {
                         None => got.1 == -1,
                         Some((t, l, exact)) => {
                             got.1 == l && (got.0 - t).abs() < if exact { 1e-5 } else { 5e-3 }
@@ -223,15 +225,11 @@ fn shapes_without_an_analytic_test_render_through_parry() {
         far: 5.0,
     };
     let img = render(&snapshot, &cam, &labels);
-    let pose = cam.pose(&snapshot.hand);
-    let [fx, fy, cx, cy] = img.intrinsics;
     let (mut seen, mut differ) = ([0; 2], 0);
     for v in 0..64usize {
         for u in 0..64usize {
             let i = v * 64 + u;
-            let d = Vector3::new((u as f64 + 0.5 - cx) / fx, (v as f64 + 0.5 - cy) / fy, 1.0);
-            let want = brute_force(&snapshot, pose.translation.vector, pose.rotation * d, 5.0);
-            let same = match want {
+            let same = match brute_force(&snapshot, &img, (u, v), cam.far as f32) {
                 None => img.labels[i] == -1,
                 Some((t, l, _)) => img.labels[i] == l && (img.depth[i] - t).abs() < 1e-4,
             };

@@ -25,25 +25,36 @@ fn light_dir() -> Vector3<f64> {
     Vector3::new(0.3, -0.2, 1.0).normalize()
 }
 
-/// A snapshot's solids with their world poses and bounding corners, shared by every camera.
-struct Prepared {
-    solids: Vec<(Solid, Isometry3<f64>, i32)>,
-    /// World-frame corners of a box around each solid.
-    corners: Vec<[Point3<f64>; 8]>,
+/// One solid of a snapshot, ready for every camera.
+struct Placed {
+    solid: Solid,
+    label: i32,
+    /// World to the frame its ray test runs in (the world itself for the generic fallback).
+    to_local: Isometry3<f64>,
+    /// World-frame corners of a box around it.
+    corners: [Point3<f64>; 8],
 }
 
-impl Prepared {
-    fn new(snapshot: &SceneSnapshot) -> Self {
-        let mut solids = Vec::with_capacity(snapshot.items.len());
-        let mut corners = Vec::with_capacity(snapshot.items.len());
-        for it in &snapshot.items {
+fn place(snapshot: &SceneSnapshot) -> Vec<Placed> {
+    snapshot
+        .items
+        .iter()
+        .map(|it| {
             let solid = Solid::new(&it.shape, &it.pose);
             let world = to_iso(&it.pose);
-            corners.push(solid.world_corners(&world));
-            solids.push((solid, world, it.label));
-        }
-        Self { solids, corners }
-    }
+            let to_local = if matches!(solid, Solid::Other(..)) {
+                Isometry3::identity()
+            } else {
+                world.inverse()
+            };
+            Placed {
+                corners: solid.world_corners(&world),
+                solid,
+                label: it.label,
+                to_local,
+            }
+        })
+        .collect()
 }
 
 /// One solid as one camera sees it: pixel rays map into the solid's frame as `o + t (m d)`.
@@ -69,7 +80,7 @@ struct Frame<'a> {
 }
 
 impl<'a> Frame<'a> {
-    fn new(prepared: &'a Prepared, camera: &'a CameraSpec, hand: &Isometry3<f64>) -> Self {
+    fn new(placed: &'a [Placed], camera: &'a CameraSpec, hand: &Isometry3<f64>) -> Self {
         let pose = camera.pose(hand);
         let [fx, fy, cx, cy] = camera.intrinsics();
         let (w, h) = (camera.width as usize, camera.height as usize);
@@ -81,27 +92,26 @@ impl<'a> Frame<'a> {
             .collect();
         let inv = pose.inverse();
         let light = light_dir();
+        // Pixels whose ray passes through [lo, hi] in image coordinates; pixel k casts through
+        // k + 0.5, and one pixel of margin covers rounding.
+        let span = |coords: [f64; 8], n: usize| {
+            let lo = coords.iter().copied().fold(f64::MAX, f64::min);
+            let hi = coords.iter().copied().fold(f64::MIN, f64::max);
+            let lo = ((lo - 0.5).floor() - 1.0).clamp(0.0, n as f64) as usize;
+            let hi = ((hi - 0.5).ceil() + 2.0).clamp(0.0, n as f64) as usize;
+            (lo, hi)
+        };
         let mut views = Vec::new();
-        for ((solid, world, label), corners) in prepared.solids.iter().zip(&prepared.corners) {
-            let cam: Vec<Point3<f64>> = corners.iter().map(|p| inv * p).collect();
+        for p in placed {
+            let cam = p.corners.map(|c| inv * c);
             // Rays only reach z >= 0 in the camera frame.
-            if cam.iter().all(|p| p.z < 0.0) {
+            if cam.iter().all(|c| c.z < 0.0) {
                 continue;
             }
-            let (cols, rows) = if cam.iter().all(|p| p.z > 1e-6) {
-                let span = |px: &dyn Fn(&Point3<f64>) -> f64, n: usize| {
-                    let (lo, hi) = cam
-                        .iter()
-                        .map(px)
-                        .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-                    // Pixel k casts through k + 0.5; one pixel of margin for rounding.
-                    let lo = ((lo - 0.5).floor() - 1.0).clamp(0.0, n as f64) as usize;
-                    let hi = ((hi - 0.5).ceil() + 2.0).clamp(0.0, n as f64) as usize;
-                    (lo, hi)
-                };
+            let (cols, rows) = if cam.iter().all(|c| c.z > 1e-6) {
                 (
-                    span(&|p| fx * p.x / p.z + cx, w),
-                    span(&|p| fy * p.y / p.z + cy, h),
+                    span(cam.map(|c| fx * c.x / c.z + cx), w),
+                    span(cam.map(|c| fy * c.y / c.z + cy), h),
                 )
             } else {
                 ((0, w), (0, h))
@@ -109,19 +119,13 @@ impl<'a> Frame<'a> {
             if cols.0 >= cols.1 || rows.0 >= rows.1 {
                 continue;
             }
-            // The generic fallback casts in the world frame.
-            let frame = if matches!(solid, Solid::Other(..)) {
-                Isometry3::identity()
-            } else {
-                world.inverse()
-            };
-            let local = frame * pose;
+            let local = p.to_local * pose;
             views.push(View {
-                solid,
-                label: *label,
+                solid: &p.solid,
+                label: p.label,
                 m: local.rotation.to_rotation_matrix().matrix().cast::<f32>(),
                 o: local.translation.vector.cast::<f32>(),
-                light: (frame.rotation * light).cast::<f32>(),
+                light: (p.to_local.rotation * light).cast::<f32>(),
                 cols,
                 rows,
             });
@@ -214,10 +218,10 @@ pub fn render_all(
     cameras: &[CameraSpec],
     labels: &LabelMap,
 ) -> Vec<CameraImage> {
-    let prepared = Prepared::new(snapshot);
+    let placed = place(snapshot);
     let frames: Vec<Frame> = cameras
         .iter()
-        .map(|c| Frame::new(&prepared, c, &snapshot.hand))
+        .map(|c| Frame::new(&placed, c, &snapshot.hand))
         .collect();
     let mut images: Vec<CameraImage> = frames.iter().map(Frame::blank).collect();
     let mut work = Vec::new();

@@ -13,7 +13,6 @@ use rapier3d::prelude::{Pose, SharedShape};
 pub(crate) type V3 = Vector3<f32>;
 
 /// A solid in its own frame.
-#[derive(Clone)]
 pub(crate) enum Solid {
     /// Half extents.
     Cuboid(V3),
