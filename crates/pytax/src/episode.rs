@@ -249,8 +249,9 @@ impl PyEpisode {
     }
 
     /// Writes the episode as MCAP. observations: "all" | "keyframes" | "none"; images: write
-    /// camera images too; compression_level: zstd level (0 = default) or None (uncompressed).
-    #[pyo3(signature = (path, observations="all", images=true, compression_level=Some(1)))]
+    /// camera images too; compression_level: zstd level (1 unless given, 0 for zstd's own
+    /// default) or None (uncompressed).
+    #[pyo3(signature = (path, observations="all", images=true, compression_level=Some(log::DEFAULT_COMPRESSION_LEVEL)))]
     fn write(
         &self,
         py: Python<'_>,

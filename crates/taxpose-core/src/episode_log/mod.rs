@@ -55,11 +55,15 @@ pub enum ObservationFrames {
     None,
 }
 
+/// The zstd level episodes are written with unless told otherwise: a pick_and_lift demo writes
+/// in 29 ms instead of level 3's 41-47 ms, 4% larger.
+pub const DEFAULT_COMPRESSION_LEVEL: u32 = 1;
+
 /// How to write an episode.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct WriteOptions {
-    /// zstd level (1..=19, 0 for zstd's default), or `None` for uncompressed chunks. The default
-    /// is 1: a pick_and_lift demo writes in 29 ms instead of level 3's 41-47 ms, 4% larger.
+    /// zstd level (1..=19, 0 for zstd's default), or `None` for uncompressed chunks; by
+    /// default [`DEFAULT_COMPRESSION_LEVEL`].
     pub compression_level: Option<u32>,
     pub observations: ObservationFrames,
     /// Write the camera images of the observations written (the clouds are always written).
@@ -71,7 +75,7 @@ pub struct WriteOptions {
 impl Default for WriteOptions {
     fn default() -> Self {
         Self {
-            compression_level: Some(1),
+            compression_level: Some(DEFAULT_COMPRESSION_LEVEL),
             observations: ObservationFrames::All,
             images: true,
             chunk_size: 4 << 20,
