@@ -55,10 +55,11 @@ pub use episode::{
 pub use episode::{CameraConfig, Event, Geometry, SceneShape};
 pub use episode_log::{read_episode, summarize, write_episode, EpisodeSummary, WriteOptions};
 pub use error::{CoreError, Result};
+pub use fps::farthest_point_sample;
 pub use keyframe::{detect_keyframes, KeyframeParams, KeyframeVariant};
 pub use neighbors::{knn, remove_outliers};
 pub use phase::{GoalSymmetry, PhaseSpec};
 pub use pointcloud::PointCloud;
 pub use procrustes::{procrustes, procrustes_batch, procrustes_batch_flat, two_way_procrustes};
-pub use sampling::{downsample, farthest_point_sample, voxel_downsample, DownsampleParams};
+pub use sampling::{downsample, voxel_downsample, DownsampleParams};
 pub use se3::{cross_pose, Pose};

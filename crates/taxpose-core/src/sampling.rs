@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-pub use crate::fps::farthest_point_sample;
+use crate::fps::farthest_point_sample;
 
 use crate::error::{ensure_finite3, CoreError, Result};
 use crate::neighbors::remove_outliers;

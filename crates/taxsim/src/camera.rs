@@ -153,7 +153,7 @@ pub fn backproject(image: &CameraImage) -> PointCloud {
     if w == 0 {
         return cloud;
     }
-    // A pixel's point is t + depth * R (x, y, 1): the rows of R are taken apart once.
+    // A pixel's point is t + depth * R (x, y, 1): R's columns scaled once per column and row.
     let rot = image.extrinsics.rotation.to_rotation_matrix().into_inner();
     let t = image.extrinsics.translation.vector;
     let xs: Vec<Vector3<f64>> = (0..w)
