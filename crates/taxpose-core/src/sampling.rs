@@ -1,5 +1,6 @@
-//! Down-sampling: farthest point sampling and voxel grids. Both return indices so that the
-//! caller keeps rgb and labels aligned with the chosen positions.
+//! Down-sampling: voxel grids and the two-stage pipeline built on them and on farthest point
+//! sampling ([`crate::fps`]). All return indices so that the caller keeps rgb and labels aligned
+//! with the chosen positions.
 
 use std::collections::HashMap;
 
