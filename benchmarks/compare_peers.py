@@ -11,7 +11,7 @@ Run it with the project's venv (it imports pytax and numpy). The peer scripts in
 * ``physics``: Panda + 3 cubes under motor targets at 240 Hz: criterion's
   ``physics_step_panda_3_cubes_240hz`` (``crates/taxsim/benches/sim.rs``) and the per-joint tracking
   error (``examples/tracking.rs``), against MuJoCo and PyBullet with control every step; both
-  also with 8 Gauss-Seidel sweeps (``PhysicsSettings::pgs_iterations``), the converged motors.
+  also without the inertial feed-forward (``PhysicsSettings::inertial_feedforward``).
 * ``render``: our five cameras, RGB + depth + labels, at 128 and 256 px (criterion
   ``render_5_cameras_*``), against one camera of MuJoCo (EGL, no shadows or MSAA, RGB + depth +
   segmentation) and PyBullet's TinyRenderer.
@@ -86,11 +86,9 @@ def _criterion(package: str, bench: str, filters: list[str]) -> dict[str, float]
         return found
 
 
-def _tracking(pgs_iterations: int | None = None) -> list[float]:
-    """Max tracking error per joint (mrad) from ``examples/tracking.rs``."""
-    cmd = ["cargo", "run", "-q", "--release", "-p", "taxsim", "--example", "tracking"]
-    if pgs_iterations is not None:
-        cmd += ["--", str(pgs_iterations)]
+def _tracking(*args: str) -> list[float]:
+    """Max tracking error per joint (mrad) from ``examples/tracking.rs`` with ``args``."""
+    cmd = ["cargo", "run", "-q", "--release", "-p", "taxsim", "--example", "tracking", "--", *args]
     out = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True).stdout
     listed = re.search(r"max error per joint \(mrad\): \[([^\]]*)\]", out)
     return [float(x) for x in listed.group(1).split(",")] if listed else []
@@ -99,8 +97,8 @@ def _tracking(pgs_iterations: int | None = None) -> list[float]:
 def physics(peer_python: str) -> dict[str, Any]:
     ours = _criterion("taxsim", "sim", ["physics_step_panda_3_cubes_240hz"])
     step_s = ours["physics_step_panda_3_cubes_240hz"]
-    step8_s = ours["physics_step_panda_3_cubes_240hz_pgs8"]
-    per_joint, per_joint8 = _tracking(), _tracking(8)
+    plain_s = ours["physics_step_panda_3_cubes_240hz_no_feedforward"]
+    per_joint, per_joint_plain = _tracking(), _tracking("--no-feedforward")
     mj = _peer(peer_python, "mujoco_arm.py")["physics"]
     pb = _peer(peer_python, "pybullet_panda.py")["physics"]
     mj_rate = mj["steps_per_s_with_position_control_median"]
@@ -108,9 +106,9 @@ def physics(peer_python: str) -> dict[str, Any]:
     return {
         "ours_steps_per_s": 1.0 / step_s,
         "ours_tracking_mrad_per_joint": per_joint,
-        "ours_pgs8_steps_per_s": 1.0 / step8_s,
-        "ours_pgs8_tracking_mrad_per_joint": per_joint8,
-        "ratio_pgs8_vs_mujoco": (1.0 / step8_s) / mj_rate,
+        "ours_no_feedforward_steps_per_s": 1.0 / plain_s,
+        "ours_no_feedforward_tracking_mrad_per_joint": per_joint_plain,
+        "ratio_no_feedforward_vs_mujoco": (1.0 / plain_s) / mj_rate,
         "mujoco_steps_per_s": mj_rate,
         "pybullet_steps_per_s": pb_rate,
         "ratio_vs_mujoco": (1.0 / step_s) / mj_rate,

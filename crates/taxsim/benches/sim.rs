@@ -36,8 +36,8 @@ fn bench_steps(c: &mut Criterion, name: &str, settings: PhysicsSettings) {
     let mut t = 0.0;
     c.bench_function(name, |b| {
         b.iter(|| {
-            let (q, qd) = reference(t);
-            sim.set_arm_targets(&q, &qd);
+            let (q, qd, qdd) = reference(t);
+            sim.set_arm_reference(&q, &qd, &qdd);
             sim.step();
             t += dt;
         })
@@ -50,12 +50,16 @@ fn physics(c: &mut Criterion) {
         "physics_step_panda_3_cubes_240hz",
         PhysicsSettings::default(),
     );
-    // The setting that keeps every joint under 0.5 mrad.
-    let converged = PhysicsSettings {
-        pgs_iterations: 8,
+    // What the inertial feed-forward (every joint within 0.05 mrad instead of 2) costs.
+    let no_feedforward = PhysicsSettings {
+        inertial_feedforward: false,
         ..PhysicsSettings::default()
     };
-    bench_steps(c, "physics_step_panda_3_cubes_240hz_pgs8", converged);
+    bench_steps(
+        c,
+        "physics_step_panda_3_cubes_240hz_no_feedforward",
+        no_feedforward,
+    );
 }
 
 fn rendering(c: &mut Criterion) {

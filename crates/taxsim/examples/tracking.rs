@@ -1,17 +1,21 @@
 //! Joint tracking error of the sinusoid reference of the PyBullet/MuJoCo anchors, per joint.
-//! `cargo run -p taxsim --release --example tracking -- [PGS_ITERATIONS]` (default: the
-//! default physics settings').
+//! `cargo run -p taxsim --release --example tracking -- [PGS_ITERATIONS] [--no-feedforward]`
+//! (default: the default physics settings').
 use taxsim::scene::table;
 use taxsim::tracking::max_tracking_error;
 use taxsim::PhysicsSettings;
 
 fn main() {
     let mut settings = PhysicsSettings::default();
-    if let Some(arg) = std::env::args().nth(1) {
+    for arg in std::env::args().skip(1) {
+        if arg == "--no-feedforward" {
+            settings.inertial_feedforward = false;
+            continue;
+        }
         match arg.parse() {
             Ok(n) => settings.pgs_iterations = n,
             Err(_) => {
-                eprintln!("usage: tracking [PGS_ITERATIONS], got {arg:?}");
+                eprintln!("usage: tracking [PGS_ITERATIONS] [--no-feedforward], got {arg:?}");
                 std::process::exit(2);
             }
         }
@@ -24,9 +28,12 @@ fn main() {
             std::process::exit(1);
         }
     };
-    println!("Gauss-Seidel sweeps: {}", settings.pgs_iterations);
+    println!(
+        "Gauss-Seidel sweeps: {}, inertial feed-forward: {}",
+        settings.pgs_iterations, settings.inertial_feedforward
+    );
     println!(
         "max error per joint (mrad): {:?}",
-        max.map(|e| (e * 1e4).round() / 10.0)
+        max.map(|e| (e * 1e6).round() / 1e3)
     );
 }

@@ -14,6 +14,9 @@ pub struct PhysicsSettings {
     /// arm's mass matrix; one sweep leaves joint 1, which carries the whole arm, lagging the
     /// reference by 2 mrad.
     pub pgs_iterations: usize,
+    /// Feed the reference acceleration forward through the arm's mass matrix (`world::feedforward`):
+    /// the motors then correct only what it missed, and their coupling no longer shows.
+    pub inertial_feedforward: bool,
     /// Acceleration-based joint motor gains (1/s^2, 1/s).
     pub motor_stiffness: f64,
     pub motor_damping: f64,
@@ -36,6 +39,7 @@ impl Default for PhysicsSettings {
             substeps: 12,
             solver_iterations: 1,
             pgs_iterations: 1,
+            inertial_feedforward: true,
             motor_stiffness: 1e6,
             motor_damping: 2000.0,
             finger_force: 20.0,

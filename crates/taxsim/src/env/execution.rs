@@ -170,8 +170,14 @@ impl Env {
     fn execute(&mut self, q: &[JointVector], qd: &[JointVector]) -> SimResult<()> {
         // Stepping from sample k to k + 1 sends sample k; n samples are n - 1 steps.
         let steps = q.len().saturating_sub(1);
+        let dt = self.sim()?.settings.dt;
         for k in 0..steps {
-            self.sim_mut()?.set_arm_targets(&q[k], &qd[k]);
+            // A trajectory starts at rest: its first sample asks for no velocity change.
+            let qdd: JointVector = match k.checked_sub(1) {
+                Some(prev) => std::array::from_fn(|j| (qd[k][j] - qd[prev][j]) / dt),
+                None => [0.0; 7],
+            };
+            self.sim_mut()?.set_arm_reference(&q[k], &qd[k], &qdd);
             // The frame that ends the motion waits for the settle.
             self.physics_step(k + 1 < steps)?;
         }

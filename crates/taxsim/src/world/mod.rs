@@ -4,6 +4,7 @@
 //! `bodies` turns a scene's objects and springs into rapier bodies; `grasp` is the grasp.
 
 mod bodies;
+mod feedforward;
 mod grasp;
 
 use nalgebra::Isometry3;
@@ -11,6 +12,7 @@ use planner::robot::{JointVector, Panda, DOF};
 use rapier3d::prelude::*;
 use taxpose_core::{BodyPose, LabelKind};
 
+use self::feedforward::Feedforward;
 use self::grasp::Attachment;
 use crate::convert::to_iso;
 use crate::error::{SimError, SimResult};
@@ -46,6 +48,9 @@ pub struct Sim {
     /// Arm joint positions before the latest physics step, for [`Sim::joint_position_rates`].
     q_before_step: JointVector,
     arm_target: JointVector,
+    /// Reference acceleration of the latest targets, fed forward at the next step only.
+    arm_target_acceleration: JointVector,
+    feedforward: Feedforward,
     /// Simulation time (s).
     pub time: f64,
 }
@@ -93,6 +98,7 @@ impl Sim {
         model.base_pose = panda.base_pose();
         let mut labels = LabelMap::default();
         let robot = build_robot(&mut physics, &model, &settings, &mut labels)?;
+        let feedforward = Feedforward::new(&physics.multibody_joints, &robot.arm, &robot.effort);
 
         let mut sim = Self {
             physics,
@@ -106,6 +112,8 @@ impl Sim {
             finger_target: FINGER_OPEN,
             q_before_step: *q0,
             arm_target: *q0,
+            arm_target_acceleration: [0.0; DOF],
+            feedforward,
             time: 0.0,
         };
         for spec in objects {
@@ -157,6 +165,7 @@ impl Sim {
         mb.forward_kinematics(&self.physics.bodies, false);
         mb.update_rigid_bodies(&mut self.physics.bodies, true);
         self.set_arm_targets(q, &[0.0; DOF]);
+        self.feedforward.reset();
         self.finger_cmd = finger;
         self.finger_target = finger;
         self.apply_finger_motor(0.0);
@@ -165,9 +174,19 @@ impl Sim {
         Ok(())
     }
 
-    /// Joint motor targets for the next physics step (position and feed-forward velocity).
+    /// Joint motor targets for the next physics step (position and feed-forward velocity), with
+    /// no acceleration fed forward: for holding a pose or re-aiming the motors.
     pub fn set_arm_targets(&mut self, q: &JointVector, qd: &JointVector) {
+        self.set_arm_reference(q, qd, &[0.0; DOF]);
+    }
+
+    /// Joint motor targets for the next physics step plus the reference acceleration over that
+    /// step, `qdd`, which [`PhysicsSettings::inertial_feedforward`] feeds forward through the
+    /// arm's mass matrix. A trajectory sampled at the physics rate gives
+    /// `qdd[k] = (qd[k] - qd[k - 1]) / dt`: the velocity change its motors are asked for.
+    pub fn set_arm_reference(&mut self, q: &JointVector, qd: &JointVector, qdd: &JointVector) {
         self.arm_target = *q;
+        self.arm_target_acceleration = *qdd;
         let (k, d) = (
             self.settings.motor_stiffness as f32,
             self.settings.motor_damping as f32,
@@ -229,6 +248,12 @@ impl Sim {
         self.finger_cmd += delta;
         self.apply_finger_motor(delta / self.settings.dt);
         self.q_before_step = self.joint_positions();
+        let qdd = std::mem::replace(&mut self.arm_target_acceleration, [0.0; DOF]);
+        if let Some((mb, _)) = self.physics.multibody_joints.get(self.robot.arm[0]) {
+            let enabled = self.settings.inertial_feedforward;
+            self.feedforward
+                .apply(&mut self.physics.bodies, mb, &qdd, enabled);
+        }
         self.physics.step();
         self.time += self.settings.dt;
     }
