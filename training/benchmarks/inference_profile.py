@@ -1,10 +1,11 @@
 """One TAX-Pose prediction at batch 1: its latency and where torch spends it.
 
 Usage: python training/benchmarks/inference_profile.py [--task pick_and_lift] [--config cpu]
-[--no-rgb] [--threads 1] [--repeats 30] [--seed 0]. The observation is the first one a rollout asks the
+[--no-rgb] [--threads 1] [--repeats 100] [--seed 0]. The observation is the first one a rollout asks the
 model about (scene seed 1,000,000); the weights are untrained, which costs the same as trained.
-Prints the median latency of ``ModelPredictor`` (extraction of the clouds excluded) and torch's
-operator table over ten predictions.
+Prints the median latency of ``ModelPredictor`` (extraction of the clouds excluded) with the model
+traced (the default) and eager, the two alternated, and torch's operator table over ten traced
+predictions.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ def main() -> None:
     p.add_argument("--config", default="cpu")
     p.add_argument("--rgb", action=argparse.BooleanOptionalAction, default=True, help="RGB fusion (ours)")
     p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--repeats", type=int, default=30)
+    p.add_argument("--repeats", type=int, default=100, help="predictions per form")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args()
     torch.set_num_threads(args.threads)
@@ -51,21 +52,26 @@ def main() -> None:
     cfg.model.n_phases = len(env.phases)
     cfg.model.use_rgb = args.rgb
     torch.manual_seed(args.seed)
-    predictor = ModelPredictor(build_model(cfg.model).eval())
+    model = build_model(cfg.model).eval()
+    predictor = ModelPredictor(model)
     probe = FirstCall(predictor)
     TaxPolicy(probe, policy_cfg).rollout(env, 1_000_000)
     assert probe.first is not None, "the rollout asked the model nothing"
-    for _ in range(3):
-        predictor(*probe.first)
-    times = []
-    for _ in range(args.repeats):
-        t = time.perf_counter()
-        predictor(*probe.first)
-        times.append(1000 * (time.perf_counter() - t))
+    forms = {"traced": predictor, "eager": ModelPredictor(model, trace=False)}
+    times: dict[str, list[float]] = {name: [] for name in forms}
+    # Alternated in rounds so that a drifting machine load weighs on both alike.
+    for _ in range(max(1, args.repeats // 10)):
+        for name, pred in forms.items():
+            for _ in range(3):
+                pred(*probe.first)
+            for _ in range(10):
+                t = time.perf_counter()
+                pred(*probe.first)
+                times[name].append(1000 * (time.perf_counter() - t))
+    medians = ", ".join(f"{statistics.median(v):.1f} ms {k}" for k, v in times.items())
     print(
         f"{args.task}, {cfg.name} config ({cfg.model.n_points} points, rgb={cfg.model.use_rgb}), "
-        f"{args.threads} thread(s): median {statistics.median(times):.1f} ms per prediction "
-        f"over {args.repeats}"
+        f"{args.threads} thread(s), median per prediction over {len(times['traced'])}: {medians}"
     )
     with profile(activities=[ProfilerActivity.CPU]) as prof:
         for _ in range(10):

@@ -161,11 +161,11 @@ class ModelPredictor:
     """A trained ``TaxPoseModel`` (predicts T_hat) or ``GripperBaseline`` (predicts the next TCP pose,
     returned as T_hat = T_next @ inv(T_grip) so both go through the same composition)."""
 
-    def __init__(self, model: Any) -> None:
+    def __init__(self, model: Any, trace: bool = True) -> None:
         from taxpolicy.predictor import CloudPredictor  # lazy: the oracle and fakes need no torch
 
         self.model = model
-        self.cloud = CloudPredictor(model)
+        self.cloud = CloudPredictor(model, trace)
         self.n_phases = self.cloud.n_phases
         self.use_rgb = self.cloud.use_rgb
 

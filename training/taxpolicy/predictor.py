@@ -4,7 +4,14 @@ The networks in ``taxpolicy.model`` take prepared tensors only. ``CloudPredictor
 that turns a raw observation into those tensors, the same as the training pipeline's: each cloud is
 down-sampled (or padded) to ``cfg.n_points`` with ``clouds.prepare_cloud`` (seed 0), RGB (uint8 or
 [0, 1]) is scaled to [0, 1], and the tensors go to the model's device; the model runs in eval mode
-without gradients.
+in inference mode.
+
+With ``trace`` (the default) the forward pass runs as a TorchScript trace of the model, recorded at the
+first prediction for each input shape: the same operators in the same order, so the same pose bit for
+bit (tested), without Python's per-operator cost: 16.6 -> 13.4 ms per prediction of the ``cpu`` model
+with RGB on one thread (``training/benchmarks/inference_profile.py``). The trace shares the model's
+parameters and buffers, so weights changed in place (an optimizer step, ``load_state_dict``) are
+seen; a model whose structure changes needs a new predictor.
 
 Both architectures answer both questions: T_hat, the world-frame transform to apply to the current
 TCP pose (T_next = T_hat @ T_tcp), and the next TCP pose itself. TAX-Pose predicts T_hat and the
@@ -13,6 +20,7 @@ gripper-centric baseline the next TCP pose, so the other form needs the current 
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -24,11 +32,24 @@ from taxpolicy.clouds import prepare_cloud
 from taxpolicy.model.heads import phase_onehot
 
 
+class _WorldPose(nn.Module):
+    """The model's ``T_world`` alone: tensors in, one tensor out, the form ``torch.jit.trace`` records."""
+
+    def __init__(self, model: nn.Module) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
+        return self.model(*inputs)["T_world"]
+
+
 class CloudPredictor:
     """Wraps a trained ``TaxPoseModel`` or ``GripperBaseline`` (``model.cfg`` is its ``ModelConfig``)."""
 
-    def __init__(self, model: nn.Module) -> None:
+    def __init__(self, model: nn.Module, trace: bool = True) -> None:
         self.model = model
+        self.trace = trace
+        self._traced: dict[tuple[Any, ...], Any] = {}
         self.cfg = model.cfg
         self.n_phases = int(self.cfg.n_phases)
         self.use_rgb = bool(getattr(self.cfg, "use_rgb", False))
@@ -84,7 +105,28 @@ class CloudPredictor:
             raise ValueError(f"the {arch} model needs the current TCP pose (tcp_pose) for this prediction")
         return np.asarray(tcp_pose, np.float64)
 
-    @torch.no_grad()
+    def _world_pose(self, inputs: tuple[torch.Tensor, ...]) -> torch.Tensor:
+        """``model(*inputs)["T_world"]`` of the model in eval mode, through its trace for these shapes."""
+        if not self.trace:
+            return self.model(*inputs)["T_world"]
+        key = tuple((t.shape, t.dtype, t.device) for t in inputs)
+        traced = self._traced.get(key)
+        if traced is None:
+            try:
+                with warnings.catch_warnings():
+                    # Shape-dependent Python (k = min(k, n), channel checks) is recorded for these
+                    # shapes, which is what the cache key holds; recent torch marks jit deprecated.
+                    warnings.simplefilter("ignore", torch.jit.TracerWarning)
+                    warnings.simplefilter("ignore", FutureWarning)
+                    traced = torch.jit.trace(_WorldPose(self.model), inputs, check_trace=False)
+            except Exception as exc:  # a torch without TorchScript, or a model it cannot record
+                warnings.warn(f"predicting without a trace ({type(exc).__name__}: {exc})", stacklevel=3)
+                self.trace = False
+                return self.model(*inputs)["T_world"]
+            self._traced[key] = traced
+        return traced(*inputs)
+
+    @torch.inference_mode()
     def _forward(
         self,
         action_points: Any,
@@ -112,17 +154,13 @@ class CloudPredictor:
         try:
             dev = next(model.parameters()).device
             if self.is_baseline:
-                scene = torch.from_numpy(np.concatenate([xa, xb]))[None].to(dev)
-                out = model(scene, phase.to(dev))
+                inputs = [torch.from_numpy(np.concatenate([xa, xb])), phase[0]]
             else:
-                out = model(
-                    torch.from_numpy(xa)[None].to(dev),
-                    torch.from_numpy(xb)[None].to(dev),
-                    phase.to(dev),
-                    torch.from_numpy(ca)[None].to(dev) if self.use_rgb else None,
-                    torch.from_numpy(cb)[None].to(dev) if self.use_rgb else None,
-                )
+                inputs = [torch.from_numpy(xa), torch.from_numpy(xb), phase[0]]
+                if self.use_rgb:
+                    inputs += [torch.from_numpy(ca), torch.from_numpy(cb)]
+            t_world = self._world_pose(tuple(t[None].to(dev) for t in inputs))
         finally:
             if was_training:
                 model.train()
-        return out["T_world"][0].cpu().numpy().astype(np.float64)
+        return t_world[0].cpu().numpy().astype(np.float64)

@@ -77,3 +77,26 @@ def test_policy_model_predictor_returns_t_hat_for_both_architectures():
         got = ModelPredictor(model)(clouds, 1, obs)
         assert np.array_equal(got, CloudPredictor(model).predict(*_raw(s), tcp_pose=s["T_action"]))
     assert ModelPredictor(taxpose).use_rgb and not ModelPredictor(baseline).use_rgb
+
+
+def test_the_trace_gives_the_eager_pose_bit_for_bit_and_follows_the_weights():
+    """Traced and eager forward passes agree exactly, call after call (TorchScript's profiling
+    executor re-optimises a graph after its first runs), for both architectures and for TAX-Pose
+    without RGB; an in-place weight change reaches the trace."""
+    cfg, taxpose, baseline = _models()
+    plain = TaxPoseModel(cfg.model).eval()
+    samples = synthetic_samples(2, seed=7)
+    tcp = samples[0]["T_action"]
+    for model in (taxpose, baseline, plain):
+        traced, eager = CloudPredictor(model), CloudPredictor(model, trace=False)
+        for s in samples * 3:
+            args = _raw(s) if model is not plain else _raw(s)[:3]
+            assert np.array_equal(traced.predict(*args, tcp_pose=tcp), eager.predict(*args, tcp_pose=tcp))
+        assert len(traced._traced) == 1 and not eager._traced
+    traced = CloudPredictor(taxpose)
+    before = traced.predict(*_raw(samples[0]))
+    with torch.no_grad():
+        taxpose.head_action.weight.out.weight.add_(0.5)
+    after = traced.predict(*_raw(samples[0]))
+    assert not np.array_equal(before, after)
+    assert np.array_equal(after, CloudPredictor(taxpose, trace=False).predict(*_raw(samples[0])))
