@@ -67,7 +67,9 @@ def wilson_ci(successes: int, n: int, z: float = 1.959964) -> tuple[float, float
     denom = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / denom
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    # The interval holds p; at p = 0 or 1 rounding would put the bound a hair inside it (200 of
+    # 200 gave 0.9999999999999999, and a negative error bar in the bench's plot).
+    return (min(p, max(0.0, centre - half)), max(p, min(1.0, centre + half)))
 
 
 def summarize(

@@ -228,6 +228,8 @@ def test_wilson_interval_and_seeds():
     lo, hi = wilson_ci(5, 10)
     assert abs(lo - 0.2366) < 1e-3 and abs(hi - 0.7634) < 1e-3
     assert wilson_ci(0, 10)[0] == 0.0 and abs(wilson_ci(0, 10)[1] - 0.2775) < 1e-3
+    for n in (1, 7, 100, 200, 500):  # the bound holds p itself, never a rounding below it
+        assert wilson_ci(n, n)[1] == 1.0 and wilson_ci(n, n)[0] < 1.0
     assert eval_seeds(3, 5) == [1_000_005, 1_000_006, 1_000_007]
 
 
