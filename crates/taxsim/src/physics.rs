@@ -1,6 +1,6 @@
 //! Physics settings, from the measured probe in `reference/taxsim-spike-notes.md` (and our own
 //! benchmarks): 240 Hz physics, one solver iteration, stiff acceleration-based motors with
-//! velocity feed-forward, ideal gravity compensation of the arm, stiff contacts.
+//! velocity and inertial feed-forward, ideal gravity compensation of the arm, stiff contacts.
 
 /// Physics and actuation parameters of a simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -11,11 +11,12 @@ pub struct PhysicsSettings {
     pub substeps: usize,
     pub solver_iterations: usize,
     /// Gauss-Seidel sweeps per solver iteration. The seven arm motors are coupled through the
-    /// arm's mass matrix; one sweep leaves joint 1, which carries the whole arm, lagging the
-    /// reference by 2 mrad.
+    /// arm's mass matrix; without `inertial_feedforward` one sweep leaves joint 1, which carries
+    /// the whole arm, lagging the reference by 2 mrad (8 sweeps: 0.4 mrad, 11-13% slower).
     pub pgs_iterations: usize,
-    /// Feed the reference acceleration forward through the arm's mass matrix (`world::feedforward`):
-    /// the motors then correct only what it missed, and their coupling no longer shows.
+    /// Feed the reference acceleration forward through the arm's mass matrix, with the
+    /// velocity-dependent forces of the last step (`world::feedforward`): the motors correct only
+    /// what it missed, and every joint tracks the anchors' sinusoid within 0.05 mrad at one sweep.
     pub inertial_feedforward: bool,
     /// Acceleration-based joint motor gains (1/s^2, 1/s).
     pub motor_stiffness: f64,

@@ -9,6 +9,11 @@
 //! controller's model term; the motors keep the feedback and their effort limits, and the
 //! feed-forward is clamped to the same limits.
 //!
+//! The reference acceleration is clamped to the Panda's datasheet limits first (the planner plans
+//! at half of them). A path passed at speed through a bend jumps in joint velocity, 1 rad/s in one
+//! step at most seen (240 rad/s^2): no arm follows that, and fed forward it kicked the arm at full
+//! effort and made put_knife's places stall.
+//!
 //! `c`, the velocity-dependent forces (Coriolis, gyroscopic), is read back from the last step:
 //! the multibody turned the torques it was given into the free acceleration `a`, so it took
 //! `c = tau - M a` from them. Feeding that forward converges to the exact torque within a step
@@ -17,7 +22,7 @@
 use nalgebra::DVector;
 use rapier3d::prelude::*;
 
-use planner::robot::{JointVector, DOF};
+use planner::robot::{JointVector, ACCELERATION_LIMITS, DOF};
 
 /// One arm joint as the feed-forward sees it.
 #[derive(Debug, Clone, Copy)]
@@ -30,6 +35,8 @@ struct ArmJoint {
     /// The revolute axis in the child body's frame.
     axis: Vector,
     effort: f32,
+    /// The largest acceleration fed forward (rad/s^2).
+    acceleration: f32,
 }
 
 /// The arm's feed-forward state: its joints and the torques it applied at the last step.
@@ -50,7 +57,8 @@ impl Feedforward {
         let joints = arm
             .iter()
             .zip(effort)
-            .filter_map(|(h, &effort)| {
+            .zip(ACCELERATION_LIMITS)
+            .filter_map(|((h, &effort), acceleration)| {
                 let (mb, id) = multibodies.get(*h)?;
                 let link = mb.link(id)?;
                 let parent = mb.link(link.parent_id()?)?;
@@ -61,6 +69,7 @@ impl Feedforward {
                     // rapier's revolute free axis is the joint frame's x.
                     axis: link.joint().data.local_frame2.rotation * Vector::X,
                     effort: effort as f32,
+                    acceleration: acceleration as f32,
                 })
             })
             .collect();
@@ -106,8 +115,8 @@ impl Feedforward {
         }
         // tau = M qdd + (last - M a): one product with M.
         let mut x = DVector::zeros(n);
-        for (&d, &a) in dofs.iter().zip(qdd) {
-            x[d] = a as f32;
+        for ((&d, &a), j) in dofs.iter().zip(qdd).zip(&self.joints) {
+            x[d] = (a as f32).clamp(-j.acceleration, j.acceleration);
         }
         let had_last = self.last.len() == n;
         if had_last {
