@@ -100,3 +100,19 @@ def test_the_trace_gives_the_eager_pose_bit_for_bit_and_follows_the_weights():
     after = traced.predict(*_raw(samples[0]))
     assert not np.array_equal(before, after)
     assert np.array_equal(after, CloudPredictor(taxpose, trace=False).predict(*_raw(samples[0])))
+
+
+def test_a_torch_that_cannot_trace_predicts_eagerly_with_a_warning(monkeypatch):
+    _, taxpose, _ = _models()
+    s = synthetic_samples(1, seed=8)[0]
+    want = CloudPredictor(taxpose, trace=False).predict(*_raw(s))
+
+    def no_trace(*_args, **_kwargs):
+        raise RuntimeError("TorchScript is not available")
+
+    monkeypatch.setattr(torch.jit, "trace", no_trace)
+    p = CloudPredictor(taxpose)
+    with pytest.warns(UserWarning, match="without a trace.*TorchScript is not available"):
+        got = p.predict(*_raw(s))
+    assert np.array_equal(got, want) and not p.trace
+    assert np.array_equal(p.predict(*_raw(s)), want)  # no second try, no second warning
