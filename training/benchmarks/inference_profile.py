@@ -3,9 +3,9 @@
 Usage: python training/benchmarks/inference_profile.py [--task pick_and_lift] [--config cpu]
 [--no-rgb] [--threads 1] [--repeats 100] [--seed 0]. The observation is the first one a rollout asks the
 model about (scene seed 1,000,000); the weights are untrained, which costs the same as trained.
-Prints the median latency of ``ModelPredictor`` (extraction of the clouds excluded) with the model
-traced (the default) and eager, the two alternated, and torch's operator table over ten traced
-predictions.
+Prints the median latency of ``ModelPredictor`` (extraction of the clouds excluded, their preparation
+included) and of the forward pass alone, each with the model traced (the default) and eager, the two
+alternated, and torch's operator table over ten traced predictions.
 """
 
 from __future__ import annotations
@@ -68,10 +68,29 @@ def main() -> None:
                 t = time.perf_counter()
                 pred(*probe.first)
                 times[name].append(1000 * (time.perf_counter() - t))
+    clouds, k, _ = probe.first
+    inputs = predictor.cloud.model_inputs(
+        clouds["action_points"],
+        clouds["anchor_points"],
+        k,
+        clouds.get("action_rgb"),
+        clouds.get("anchor_rgb"),
+        (clouds.get("action_labels"), clouds.get("anchor_labels")),
+    )
+    for name in forms:
+        times[f"{name} forward pass"] = []
+    for _ in range(max(1, args.repeats // 10)):
+        for name, pred in forms.items():
+            for _ in range(3):
+                pred.cloud.world_pose(inputs)
+            for _ in range(10):
+                t = time.perf_counter()
+                pred.cloud.world_pose(inputs)
+                times[f"{name} forward pass"].append(1000 * (time.perf_counter() - t))
     medians = ", ".join(f"{statistics.median(v):.1f} ms {k}" for k, v in times.items())
     print(
         f"{args.task}, {cfg.name} config ({cfg.model.n_points} points, rgb={cfg.model.use_rgb}), "
-        f"{args.threads} thread(s), median per prediction over {len(times['traced'])}: {medians}"
+        f"{args.threads} thread(s), median over {len(times['traced'])} each: {medians}"
     )
     with profile(activities=[ProfilerActivity.CPU]) as prof:
         for _ in range(10):

@@ -8,10 +8,10 @@ in inference mode.
 
 With ``trace`` (the default) the forward pass runs as a TorchScript trace of the model, recorded at the
 first prediction for each input shape: the same operators in the same order, so the same pose bit for
-bit (tested), without Python's per-operator cost: 16.6 -> 13.4 ms per prediction of the ``cpu`` model
-with RGB on one thread (``training/benchmarks/inference_profile.py``). The trace shares the model's
-parameters and buffers, so weights changed in place (an optimizer step, ``load_state_dict``) are
-seen; a model whose structure changes needs a new predictor.
+bit (tested), without Python's per-operator cost. The ``cpu`` model with RGB on one thread went from
+13.2-14.1 to 11.3-12.0 ms per forward pass (``training/benchmarks/inference_profile.py``, a quiet
+machine). The trace shares the model's parameters and buffers, so weights changed in place (an
+optimizer step, ``load_state_dict``) are seen; a model whose structure changes needs a new predictor.
 
 Both architectures answer both questions: T_hat, the world-frame transform to apply to the current
 TCP pose (T_next = T_hat @ T_tcp), and the next TCP pose itself. TAX-Pose predicts T_hat and the
@@ -105,8 +105,51 @@ class CloudPredictor:
             raise ValueError(f"the {arch} model needs the current TCP pose (tcp_pose) for this prediction")
         return np.asarray(tcp_pose, np.float64)
 
-    def _world_pose(self, inputs: tuple[torch.Tensor, ...]) -> torch.Tensor:
-        """``model(*inputs)["T_world"]`` of the model in eval mode, through its trace for these shapes."""
+    def model_inputs(
+        self,
+        action_points: Any,
+        anchor_points: Any,
+        phase_index: int,
+        action_rgb: Any = None,
+        anchor_rgb: Any = None,
+        labels: tuple[Any, Any] = (None, None),
+    ) -> tuple[torch.Tensor, ...]:
+        """The batch-1 tensors the model takes for one raw sample, prepared and on its device: what
+        ``world_pose`` runs on. The points' labels are used (and needed) when the model was trained
+        with ``label_budget``."""
+        phase = phase_onehot(torch.tensor([phase_index]), self.n_phases)  # ValueError when out of range
+        n = self.cfg.n_points
+        if self.cfg.label_budget and any(lab is None for lab in labels):
+            raise ValueError("the model was trained with label_budget: pass action_labels and anchor_labels")
+        use, shape = self.cfg.label_budget, self.cfg.uses_shape_features  # they need label_budget
+        xa, ca = prepare_cloud(action_points, action_rgb, n, labels=labels[0] if use else None, shape=shape)
+        xb, cb = prepare_cloud(anchor_points, anchor_rgb, n, labels=labels[1] if use else None, shape=shape)
+        if self.is_baseline:
+            inputs = [torch.from_numpy(np.concatenate([xa, xb])), phase[0]]
+        else:
+            inputs = [torch.from_numpy(xa), torch.from_numpy(xb), phase[0]]
+            if self.use_rgb:
+                inputs += [torch.from_numpy(ca), torch.from_numpy(cb)]
+        dev = next(self.model.parameters()).device
+        return tuple(t[None].to(dev) for t in inputs)
+
+    @torch.inference_mode()
+    def world_pose(self, inputs: tuple[torch.Tensor, ...]) -> torch.Tensor:
+        """``model(*inputs)["T_world"]`` (1, 4, 4) of the model in eval mode, through its trace for
+        these shapes (with ``trace``)."""
+        model = self.model
+        # Toggling train/eval walks every submodule (2.7 ms of a 19 ms prediction): only a model
+        # in training mode is switched, and switched back.
+        was_training = model.training
+        if was_training:
+            model.eval()
+        try:
+            return self._run(inputs)
+        finally:
+            if was_training:
+                model.train()
+
+    def _run(self, inputs: tuple[torch.Tensor, ...]) -> torch.Tensor:
         if not self.trace:
             return self.model(*inputs)["T_world"]
         key = tuple((t.shape, t.dtype, t.device) for t in inputs)
@@ -120,13 +163,12 @@ class CloudPredictor:
                     warnings.simplefilter("ignore", FutureWarning)
                     traced = torch.jit.trace(_WorldPose(self.model), inputs, check_trace=False)
             except Exception as exc:  # a torch without TorchScript, or a model it cannot record
-                warnings.warn(f"predicting without a trace ({type(exc).__name__}: {exc})", stacklevel=3)
+                warnings.warn(f"predicting without a trace ({type(exc).__name__}: {exc})", stacklevel=4)
                 self.trace = False
                 return self.model(*inputs)["T_world"]
             self._traced[key] = traced
         return traced(*inputs)
 
-    @torch.inference_mode()
     def _forward(
         self,
         action_points: Any,
@@ -136,31 +178,6 @@ class CloudPredictor:
         anchor_rgb: Any,
         labels: tuple[Any, Any],
     ) -> np.ndarray:
-        """The model's own output, ``T_world`` (4, 4) float64, for one raw sample. The points' labels
-        are used (and needed) when the model was trained with ``label_budget``."""
-        phase = phase_onehot(torch.tensor([phase_index]), self.n_phases)  # ValueError when out of range
-        n = self.cfg.n_points
-        if self.cfg.label_budget and any(lab is None for lab in labels):
-            raise ValueError("the model was trained with label_budget: pass action_labels and anchor_labels")
-        use, shape = self.cfg.label_budget, self.cfg.uses_shape_features  # they need label_budget
-        xa, ca = prepare_cloud(action_points, action_rgb, n, labels=labels[0] if use else None, shape=shape)
-        xb, cb = prepare_cloud(anchor_points, anchor_rgb, n, labels=labels[1] if use else None, shape=shape)
-        model = self.model
-        # Toggling train/eval walks every submodule (2.7 ms of a 19 ms prediction): only a model
-        # in training mode is switched, and switched back.
-        was_training = model.training
-        if was_training:
-            model.eval()
-        try:
-            dev = next(model.parameters()).device
-            if self.is_baseline:
-                inputs = [torch.from_numpy(np.concatenate([xa, xb])), phase[0]]
-            else:
-                inputs = [torch.from_numpy(xa), torch.from_numpy(xb), phase[0]]
-                if self.use_rgb:
-                    inputs += [torch.from_numpy(ca), torch.from_numpy(cb)]
-            t_world = self._world_pose(tuple(t[None].to(dev) for t in inputs))
-        finally:
-            if was_training:
-                model.train()
-        return t_world[0].cpu().numpy().astype(np.float64)
+        """The model's own output, ``T_world`` (4, 4) float64, for one raw sample."""
+        inputs = self.model_inputs(action_points, anchor_points, phase_index, action_rgb, anchor_rgb, labels)
+        return self.world_pose(inputs)[0].cpu().numpy().astype(np.float64)
