@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from collections.abc import Callable
 from typing import Any
 
 import torch
@@ -36,6 +37,21 @@ class FirstCall:
         return self.inner(clouds, phase_index, obs)
 
 
+def alternated(calls: dict[str, Callable[[], Any]], repeats: int) -> dict[str, list[float]]:
+    """Milliseconds per call of each, in rounds of 10 (after 3 untimed) taken in turn, so that a
+    drifting machine load weighs on all alike."""
+    times: dict[str, list[float]] = {name: [] for name in calls}
+    for _ in range(max(1, repeats // 10)):
+        for name, call in calls.items():
+            for _ in range(3):
+                call()
+            for _ in range(10):
+                t = time.perf_counter()
+                call()
+                times[name].append(1000 * (time.perf_counter() - t))
+    return times
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--task", default="pick_and_lift")
@@ -57,17 +73,7 @@ def main() -> None:
     probe = FirstCall(predictor)
     TaxPolicy(probe, policy_cfg).rollout(env, 1_000_000)
     assert probe.first is not None, "the rollout asked the model nothing"
-    forms = {"traced": predictor, "eager": ModelPredictor(model, trace=False)}
-    times: dict[str, list[float]] = {name: [] for name in forms}
-    # Alternated in rounds so that a drifting machine load weighs on both alike.
-    for _ in range(max(1, args.repeats // 10)):
-        for name, pred in forms.items():
-            for _ in range(3):
-                pred(*probe.first)
-            for _ in range(10):
-                t = time.perf_counter()
-                pred(*probe.first)
-                times[name].append(1000 * (time.perf_counter() - t))
+    eager = ModelPredictor(model, trace=False)
     clouds, k, _ = probe.first
     inputs = predictor.cloud.model_inputs(
         clouds["action_points"],
@@ -77,16 +83,15 @@ def main() -> None:
         clouds.get("anchor_rgb"),
         (clouds.get("action_labels"), clouds.get("anchor_labels")),
     )
-    for name in forms:
-        times[f"{name} forward pass"] = []
-    for _ in range(max(1, args.repeats // 10)):
-        for name, pred in forms.items():
-            for _ in range(3):
-                pred.cloud.world_pose(inputs)
-            for _ in range(10):
-                t = time.perf_counter()
-                pred.cloud.world_pose(inputs)
-                times[f"{name} forward pass"].append(1000 * (time.perf_counter() - t))
+    times = alternated(
+        {
+            "traced": lambda: predictor(*probe.first),
+            "eager": lambda: eager(*probe.first),
+            "traced forward pass": lambda: predictor.cloud.world_pose(inputs),
+            "eager forward pass": lambda: eager.cloud.world_pose(inputs),
+        },
+        args.repeats,
+    )
     medians = ", ".join(f"{statistics.median(v):.1f} ms {k}" for k, v in times.items())
     print(
         f"{args.task}, {cfg.name} config ({cfg.model.n_points} points, rgb={cfg.model.use_rgb}), "
