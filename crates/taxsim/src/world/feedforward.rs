@@ -24,6 +24,8 @@ use rapier3d::prelude::*;
 
 use planner::robot::{JointVector, ACCELERATION_LIMITS, DOF};
 
+use crate::error::{SimError, SimResult};
+
 /// One arm joint as the feed-forward sees it.
 #[derive(Debug, Clone, Copy)]
 struct ArmJoint {
@@ -42,7 +44,7 @@ struct ArmJoint {
 /// The arm's feed-forward state: its joints and the torques it applied at the last step.
 #[derive(Debug, Clone)]
 pub(super) struct Feedforward {
-    joints: Vec<ArmJoint>,
+    joints: [ArmJoint; DOF],
     /// Torques applied at the last step, one per multibody DOF; empty when there was none.
     last: DVector<f32>,
 }
@@ -53,13 +55,10 @@ impl Feedforward {
         multibodies: &MultibodyJointSet,
         arm: &[MultibodyJointHandle; DOF],
         effort: &[f64; DOF],
-    ) -> Self {
-        let joints = arm
-            .iter()
-            .zip(effort)
-            .zip(ACCELERATION_LIMITS)
-            .filter_map(|((h, &effort), acceleration)| {
-                let (mb, id) = multibodies.get(*h)?;
+    ) -> SimResult<Self> {
+        let mut joints = Vec::with_capacity(DOF);
+        for ((h, &effort), acceleration) in arm.iter().zip(effort).zip(ACCELERATION_LIMITS) {
+            let joint = multibodies.get(*h).and_then(|(mb, id)| {
                 let link = mb.link(id)?;
                 let parent = mb.link(link.parent_id()?)?;
                 Some(ArmJoint {
@@ -71,12 +70,16 @@ impl Feedforward {
                     effort: effort as f32,
                     acceleration: acceleration as f32,
                 })
-            })
-            .collect();
-        Self {
+            });
+            joints.push(joint.ok_or_else(|| SimError::Robot("arm joint missing".into()))?);
+        }
+        let joints = joints
+            .try_into()
+            .map_err(|_| SimError::Robot("the arm needs seven joints".into()))?;
+        Ok(Self {
             joints,
             last: DVector::zeros(0),
-        }
+        })
     }
 
     /// Forgets the last step (after a teleport its forces are not the new pose's).
@@ -93,26 +96,21 @@ impl Feedforward {
         qdd: &JointVector,
         enabled: bool,
     ) {
+        // Every torqued body is some joint's child (joint 1's parent is the fixed base).
         for j in &self.joints {
-            for h in [j.child, j.parent] {
-                if let Some(b) = bodies.get_mut(h) {
-                    b.reset_torques(false);
-                }
+            if let Some(b) = bodies.get_mut(j.child) {
+                b.reset_torques(false);
             }
         }
         let n = mb.ndofs();
-        let mut dofs = [0usize; DOF];
-        let mut found = 0;
-        for (d, j) in dofs.iter_mut().zip(&self.joints) {
-            if let Some(link) = mb.link(j.link).filter(|l| l.assembly_id() < n) {
-                *d = link.assembly_id();
-                found += 1;
-            }
-        }
-        if !enabled || found != DOF || self.joints.len() != DOF {
+        let dofs = self
+            .joints
+            .map(|j| mb.link(j.link).map(|l| l.assembly_id()).filter(|&d| d < n));
+        if !enabled || dofs.contains(&None) {
             self.last = DVector::zeros(0);
             return;
         }
+        let dofs = dofs.map(|d| d.unwrap_or_default());
         // tau = M qdd + (last - M a): one product with M.
         let mut x = DVector::zeros(n);
         for ((&d, &a), j) in dofs.iter().zip(qdd).zip(&self.joints) {

@@ -98,7 +98,7 @@ impl Sim {
         model.base_pose = panda.base_pose();
         let mut labels = LabelMap::default();
         let robot = build_robot(&mut physics, &model, &settings, &mut labels)?;
-        let feedforward = Feedforward::new(&physics.multibody_joints, &robot.arm, &robot.effort);
+        let feedforward = Feedforward::new(&physics.multibody_joints, &robot.arm, &robot.effort)?;
 
         let mut sim = Self {
             physics,
