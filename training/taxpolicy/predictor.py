@@ -165,7 +165,7 @@ class CloudPredictor:
             except Exception as exc:  # a torch without TorchScript, or a model it cannot record
                 warnings.warn(f"predicting without a trace ({type(exc).__name__}: {exc})", stacklevel=4)
                 self.trace = False
-                return self.model(*inputs)["T_world"]
+                return self._run(inputs)
             self._traced[key] = traced
         return traced(*inputs)
 

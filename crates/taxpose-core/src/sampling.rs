@@ -7,9 +7,8 @@ use std::collections::HashMap;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::fps::farthest_point_sample;
-
 use crate::error::{ensure_finite3, CoreError, Result};
+use crate::fps::farthest_point_sample;
 use crate::neighbors::remove_outliers;
 
 /// Voxel-grid down-sampling: one index per occupied voxel of edge `voxel_size`, the point

@@ -1,6 +1,7 @@
 //! The joint-tracking reference of the PyBullet and MuJoCo anchor scripts: every arm joint
 //! follows `HOME + 0.3 sin(pi t + 0.7 i)` with its velocity (and, in ours, its acceleration) fed
-//! forward, one target per physics step. The benchmarks, the tracking example and the accuracy test share it.
+//! forward, one target per physics step. The benchmarks, the tracking example and the accuracy
+//! test share it.
 
 use planner::robot::HOME;
 
