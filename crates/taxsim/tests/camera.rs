@@ -192,7 +192,10 @@ fn every_task_scene_renders_as_a_brute_force_cast_sees_it() {
 #[test]
 fn shapes_without_an_analytic_test_render_through_parry() {
     // A convex hull (a pyramid) beside a ball: the hull goes through parry's generic cast in
-    // the world frame, and both show where a brute-force cast sees them.
+    // the world frame, and both show where a brute-force cast sees them. Measured: 0 of the
+    // 4,096 pixels differ and depths agree within 3.8e-6 (166 hull and 95 ball pixels). No
+    // physics runs, so every run on a machine gives these; the 1e-4 depth bound leaves 26x for
+    // other CPUs' rounding and the 0.5% pixel bound (20) allows rims where two casts round apart.
     let mut labels = LabelMap::default();
     let hull_id = labels.add("pyramid", LabelKind::Object, false, [0.0, 1.0, 0.0]);
     let ball_id = labels.add("ball", LabelKind::Object, false, [0.0, 0.0, 1.0]);

@@ -6,9 +6,10 @@ use taxsim::PhysicsSettings;
 /// Joint 1 carries the whole arm, and its motor is coupled to the other six through the mass
 /// matrix. Without the inertial feed-forward one Gauss-Seidel sweep leaves it 2.016 mrad behind
 /// (the other joints 0.29 mrad at most); with it, the default, every joint is within 0.048 mrad.
-/// The sim is deterministic, so these are the values every run gives on one machine; one sweep
-/// without feed-forward gave the same 2.0 mrad on the Intel Xeon and the AMD EPYC machines of
-/// this class. The 0.5 mrad goal is 10x the measured error; 1.6 mrad leaves joint 1 20%.
+/// The sim is deterministic, so these are the values every run gives on one machine (both were
+/// measured on the Intel Xeon of this class; without feed-forward the AMD EPYC gave the same
+/// 2.0 mrad). The 0.5 mrad bound is 10x the measured error, for other CPUs' rounding; 1.6 mrad
+/// leaves joint 1's lag without the feed-forward 20%.
 #[test]
 fn default_motors_track_every_joint_within_half_a_milliradian() {
     let ours = max_tracking_error(&[table()], PhysicsSettings::default(), 4800, 960).unwrap();
