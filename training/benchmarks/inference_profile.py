@@ -1,16 +1,19 @@
 """One TAX-Pose prediction at batch 1: its latency and where torch spends it.
 
 Usage: python training/benchmarks/inference_profile.py [--task pick_and_lift] [--config cpu]
-[--no-rgb] [--threads 1] [--repeats 100] [--seed 0]. The observation is the first one a rollout asks the
-model about (scene seed 1,000,000); the weights are untrained, which costs the same as trained.
-Prints the median latency of ``ModelPredictor`` (extraction of the clouds excluded, their preparation
-included) and of the forward pass alone, each with the model traced (the default) and eager, the two
-alternated, and torch's operator table over ten traced predictions.
+[--no-rgb] [--threads 1] [--malloc retain] [--repeats 100] [--seed 0]. The observation is the first one
+a rollout asks the model about (scene seed 1,000,000); the weights are untrained, which costs the same
+as trained. Prints the median latency of ``ModelPredictor`` (extraction of the clouds excluded, their
+preparation included) and of the model alone (the clouds' kNN graphs and the forward pass), each with
+the model traced (the default) and eager, the two alternated, the page faults per prediction, and
+torch's operator table over ten traced predictions. ``--malloc default`` leaves glibc's thresholds as
+they are instead of ``taxpolicy.runtime.retain_freed_memory`` (what every ``taxpolicy`` command sets).
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
 import statistics
 import time
 from collections.abc import Callable
@@ -22,6 +25,8 @@ from torch.profiler import ProfilerActivity, profile
 from taxpolicy.config import get_config
 from taxpolicy.model import build_model
 from taxpolicy.policy import ModelPredictor, PolicyConfig, TaxPolicy, make_env
+from taxpolicy.predictor import CloudPredictor, knn_graph_of
+from taxpolicy.runtime import retain_freed_memory
 
 
 class FirstCall:
@@ -52,16 +57,34 @@ def alternated(calls: dict[str, Callable[[], Any]], repeats: int) -> dict[str, l
     return times
 
 
+def model_call(cloud: CloudPredictor, inputs: dict[str, torch.Tensor]) -> Callable[[], Any]:
+    """The model's share of a prediction: the kNN graphs of the prepared clouds, then the forward pass."""
+    k = cloud.cfg.k
+
+    def call() -> Any:
+        graphs = {
+            name.replace("points", "graph"): knn_graph_of(t[0].numpy(), k)[None]
+            for name, t in inputs.items()
+            if name.endswith("_points")
+        }
+        return cloud.world_pose(inputs | graphs)
+
+    return call
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--task", default="pick_and_lift")
     p.add_argument("--config", default="cpu")
     p.add_argument("--rgb", action=argparse.BooleanOptionalAction, default=True, help="RGB fusion (ours)")
     p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--malloc", choices=("retain", "default"), default="retain")
     p.add_argument("--repeats", type=int, default=100, help="predictions per form")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args()
     torch.set_num_threads(args.threads)
+    if args.malloc == "retain" and not retain_freed_memory():
+        print("this C library has no mallopt: its defaults stay")
     policy_cfg = PolicyConfig(image_size=128, max_attempts=1)
     env = make_env(args.task, policy_cfg)
     cfg = get_config(args.config)
@@ -87,15 +110,20 @@ def main() -> None:
         {
             "traced": lambda: predictor(*probe.first),
             "eager": lambda: eager(*probe.first),
-            "traced forward pass": lambda: predictor.cloud.world_pose(inputs),
-            "eager forward pass": lambda: eager.cloud.world_pose(inputs),
+            "traced model": model_call(predictor.cloud, inputs),
+            "eager model": model_call(eager.cloud, inputs),
         },
         args.repeats,
     )
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(10):
+        predictor(*probe.first)
+    faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults) / 10
     medians = ", ".join(f"{statistics.median(v):.1f} ms {k}" for k, v in times.items())
     print(
         f"{args.task}, {cfg.name} config ({cfg.model.n_points} points, rgb={cfg.model.use_rgb}), "
-        f"{args.threads} thread(s), median over {len(times['traced'])} each: {medians}"
+        f"{args.threads} thread(s), malloc {args.malloc}, median over {len(times['traced'])} each: "
+        f"{medians}; {faults:.0f} page faults per traced prediction"
     )
     with profile(activities=[ProfilerActivity.CPU]) as prof:
         for _ in range(10):

@@ -19,14 +19,16 @@ from typing import Any
 import numpy as np
 import torch
 
-from taxpolicy.config import Config, get_config
+from taxpolicy.config import SHAPE_CHANNELS, Config, get_config
 from taxpolicy.data import KeyframeDataset
 from taxpolicy.model import build_model
 from taxpolicy.model.heads import phase_onehot
 from taxpolicy.train import compute_loss, forward_batch
 
 
-def random_arrays(n_samples: int, n_points: int, n_phases: int, seed: int = 0) -> dict[str, np.ndarray]:
+def random_arrays(
+    n_samples: int, n_points: int, n_phases: int, seed: int = 0, rgb_channels: int = 3
+) -> dict[str, np.ndarray]:
     rng = np.random.default_rng(seed)
     eye = np.tile(np.eye(4), (n_samples, 1, 1))
     t_next = eye.copy()
@@ -34,8 +36,8 @@ def random_arrays(n_samples: int, n_points: int, n_phases: int, seed: int = 0) -
     return {
         "action_points": (rng.normal(0, 0.05, (n_samples, n_points, 3)) + [0.3, 0, 0.3]).astype(np.float32),
         "anchor_points": rng.uniform(0, 0.6, (n_samples, n_points, 3)).astype(np.float32),
-        "action_rgb": rng.uniform(0, 1, (n_samples, n_points, 3)).astype(np.float32),
-        "anchor_rgb": rng.uniform(0, 1, (n_samples, n_points, 3)).astype(np.float32),
+        "action_rgb": rng.uniform(0, 1, (n_samples, n_points, rgb_channels)).astype(np.float32),
+        "anchor_rgb": rng.uniform(0, 1, (n_samples, n_points, rgb_channels)).astype(np.float32),
         "T_action": eye,
         "T_next": t_next,
         "T_star": t_next,
@@ -59,7 +61,9 @@ def bench(cfg: Config, train_steps: int, infer_runs: int, split: bool) -> dict[s
     cfg.model.n_phases = 3
     torch.manual_seed(0)
     model = build_model(cfg.model)
-    arrays = random_arrays(32, cfg.model.n_points, 3)
+    # The colour channels carry the shape features too when the config reads them.
+    channels = 3 + (SHAPE_CHANNELS if cfg.model.uses_shape_features else 0)
+    arrays = random_arrays(32, cfg.model.n_points, 3, rgb_channels=channels)
     ds = KeyframeDataset(arrays, cfg.train.augmentation)
     optim = torch.optim.Adam(model.parameters(), lr=cfg.train.lr)
     gen = torch.Generator().manual_seed(0)

@@ -42,6 +42,7 @@ from taxpolicy.config import Config, get_config
 from taxpolicy.evaluate import DEMO_SEED_END, evaluate_checkpoint, format_summary, write_json
 from taxpolicy.policy import PolicyConfig
 from taxpolicy.progress import Progress
+from taxpolicy.runtime import configure_cpu
 
 TASK_ORDER = [
     "pick_and_lift",
@@ -414,9 +415,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd(args: argparse.Namespace) -> int:
-    import torch
-
-    torch.set_num_threads(max(1, args.threads))
+    configure_cpu(args.threads)
     import pytax
 
     tasks = list(pytax.tasks()) if args.tasks == ["all"] else args.tasks

@@ -26,6 +26,7 @@ from taxpolicy.data import UnusableDemo, episode_samples
 from taxpolicy.evaluate import eval_seeds, write_json
 from taxpolicy.predictor import CloudPredictor
 from taxpolicy.progress import Progress
+from taxpolicy.runtime import configure_cpu
 
 
 def nearest_object(position: np.ndarray, points: np.ndarray, labels: np.ndarray, objects: set[int]) -> int:
@@ -150,11 +151,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd(args: argparse.Namespace) -> int:
-    import torch
 
     from taxpolicy.checkpoint import load_checkpoint
 
-    torch.set_num_threads(max(1, args.threads))
+    configure_cpu(args.threads)
     predictor = CloudPredictor(load_checkpoint(args.checkpoint))
     seeds = eval_seeds(args.episodes, args.seed)
     d = diagnose(predictor, args.task, seeds, args.image_size, not args.no_progress)

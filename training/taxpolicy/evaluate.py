@@ -47,6 +47,7 @@ from taxpolicy.policy import (
     make_env,
 )
 from taxpolicy.progress import Progress
+from taxpolicy.runtime import configure_cpu
 
 DEMO_SEED_END = 1_000_000
 EVAL_SEED_BASE = 1_000_000
@@ -181,9 +182,7 @@ def make_predictor(checkpoint: str | Path | None, oracle_phases: Sequence[int] =
 
 
 def _worker_init(checkpoint: str | None, oracle_phases: tuple[int, ...] = ()) -> None:
-    import torch
-
-    torch.set_num_threads(1)
+    configure_cpu(1)
     _WORKER.clear()
     _WORKER.update(predictor=make_predictor(checkpoint, oracle_phases), envs={})
 
@@ -428,9 +427,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd(args: argparse.Namespace) -> int:
-    import torch
-
-    torch.set_num_threads(max(1, args.threads))
+    configure_cpu(args.threads)
     base = load_policy_config(args.checkpoint) if args.checkpoint else PolicyConfig()
     config = policy_from_flags(base, args)
     summary, timing = evaluate_checkpoint(

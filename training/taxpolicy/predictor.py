@@ -3,15 +3,18 @@
 The networks in ``taxpolicy.model`` take prepared tensors only. ``CloudPredictor`` does the preparation
 that turns a raw observation into those tensors, the same as the training pipeline's: each cloud is
 down-sampled (or padded) to ``cfg.n_points`` with ``clouds.prepare_cloud`` (seed 0), RGB (uint8 or
-[0, 1]) is scaled to [0, 1], and the tensors go to the model's device; the model runs in eval mode
+[0, 1]) is scaled to [0, 1], each cloud's kNN graph is built in Rust (``knn_graph_of``) rather than
+by the model's cdist and topk, and the tensors go to the model's device; the model runs in eval mode
 in inference mode.
 
 With ``trace`` (the default) the forward pass runs as a TorchScript trace of the model, recorded at the
-first prediction for each input shape: the same operators in the same order, so the same pose bit for
-bit (tested), without Python's per-operator cost. The ``cpu`` model with RGB on one thread went from
-13.2-14.1 to 11.3-12.0 ms per forward pass (``training/benchmarks/inference_profile.py``, a quiet
-machine). The trace shares the model's parameters and buffers, so weights changed in place (an
-optimizer step, ``load_state_dict``) are seen; a model whose structure changes needs a new predictor.
+first prediction for each set of input names and shapes: the same operators in the same order, so the
+same pose bit for bit (tested), without Python's per-operator cost. The ``cpu`` model with RGB on one
+thread went from 13.2-14.1 to 11.3-12.0 ms per forward pass (``training/benchmarks/inference_profile.py``,
+a quiet machine), and to 9.1-10.1 ms for the graphs and the forward pass together once the graphs came
+from Rust and the command kept its freed memory (``taxpolicy.runtime``). The trace shares the model's
+parameters and buffers, so weights changed in place (an optimizer step, ``load_state_dict``) are seen;
+a model whose structure changes needs a new predictor.
 
 Both architectures answer both questions: T_hat, the world-frame transform to apply to the current
 TCP pose (T_next = T_hat @ T_tcp), and the next TCP pose itself. TAX-Pose predicts T_hat and the
@@ -28,19 +31,29 @@ import numpy as np
 import torch
 from torch import nn
 
+import pytax
 from taxpolicy.clouds import prepare_cloud
 from taxpolicy.model.heads import phase_onehot
 
 
 class _WorldPose(nn.Module):
-    """The model's ``T_world`` alone: tensors in, one tensor out, the form ``torch.jit.trace`` records."""
+    """The model's ``T_world`` alone: tensors in (the model's arguments ``names``, in order), one tensor
+    out, the form ``torch.jit.trace`` records."""
 
-    def __init__(self, model: nn.Module) -> None:
+    def __init__(self, model: nn.Module, names: tuple[str, ...]) -> None:
         super().__init__()
-        self.model = model
+        self.model, self.names = model, names
 
     def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
-        return self.model(*inputs)["T_world"]
+        return self.model(**dict(zip(self.names, inputs, strict=True)))["T_world"]
+
+
+def knn_graph_of(points: np.ndarray, k: int) -> torch.Tensor:
+    """(N, 3) float32 -> (N, k) int64: the DGCNN graph of a prepared cloud (``pytax.knn``, itself
+    first), the neighbours the model's own ``knn_graph`` finds, outside the traced forward pass. On
+    the ``cpu`` model's 256 points, k = 12, it takes about 0.25 ms where torch's cdist and topk took
+    0.55 (one torch thread)."""
+    return torch.from_numpy(pytax.knn(points, min(k, len(points))))
 
 
 class CloudPredictor:
@@ -113,10 +126,10 @@ class CloudPredictor:
         action_rgb: Any = None,
         anchor_rgb: Any = None,
         labels: tuple[Any, Any] = (None, None),
-    ) -> tuple[torch.Tensor, ...]:
-        """The batch-1 tensors the model takes for one raw sample, prepared and on its device: what
-        ``world_pose`` runs on. The points' labels are used (and needed) when the model was trained
-        with ``label_budget``."""
+    ) -> dict[str, torch.Tensor]:
+        """The batch-1 tensors the model takes for one raw sample, by argument name, prepared and on
+        its device: what ``world_pose`` runs on. The clouds' kNN graphs are among them. The points'
+        labels are used (and needed) when the model was trained with ``label_budget``."""
         phase = phase_onehot(torch.tensor([phase_index]), self.n_phases)  # ValueError when out of range
         n = self.cfg.n_points
         if self.cfg.label_budget and any(lab is None for lab in labels):
@@ -124,19 +137,24 @@ class CloudPredictor:
         use, shape = self.cfg.label_budget, self.cfg.uses_shape_features  # they need label_budget
         xa, ca = prepare_cloud(action_points, action_rgb, n, labels=labels[0] if use else None, shape=shape)
         xb, cb = prepare_cloud(anchor_points, anchor_rgb, n, labels=labels[1] if use else None, shape=shape)
+        k = self.cfg.k
         if self.is_baseline:
-            inputs = [torch.from_numpy(np.concatenate([xa, xb])), phase[0]]
+            scene = np.concatenate([xa, xb])
+            inputs = {"scene_points": torch.from_numpy(scene), "phase": phase[0]}
+            inputs["scene_graph"] = knn_graph_of(scene, k)
         else:
-            inputs = [torch.from_numpy(xa), torch.from_numpy(xb), phase[0]]
+            inputs = {"action_points": torch.from_numpy(xa), "anchor_points": torch.from_numpy(xb)}
+            inputs["phase"] = phase[0]
             if self.use_rgb:
-                inputs += [torch.from_numpy(ca), torch.from_numpy(cb)]
+                inputs |= {"action_rgb": torch.from_numpy(ca), "anchor_rgb": torch.from_numpy(cb)}
+            inputs |= {"action_graph": knn_graph_of(xa, k), "anchor_graph": knn_graph_of(xb, k)}
         dev = next(self.model.parameters()).device
-        return tuple(t[None].to(dev) for t in inputs)
+        return {name: t[None].to(dev) for name, t in inputs.items()}
 
     @torch.inference_mode()
-    def world_pose(self, inputs: tuple[torch.Tensor, ...]) -> torch.Tensor:
-        """``model(*inputs)["T_world"]`` (1, 4, 4) of the model in eval mode, through its trace for
-        these shapes (with ``trace``)."""
+    def world_pose(self, inputs: Mapping[str, torch.Tensor]) -> torch.Tensor:
+        """``model(**inputs)["T_world"]`` (1, 4, 4) of the model in eval mode, through its trace for
+        these names and shapes (with ``trace``)."""
         model = self.model
         # Toggling train/eval walks every submodule (2.7 ms of a 19 ms prediction): only a model
         # in training mode is switched, and switched back.
@@ -149,10 +167,11 @@ class CloudPredictor:
             if was_training:
                 model.train()
 
-    def _run(self, inputs: tuple[torch.Tensor, ...]) -> torch.Tensor:
+    def _run(self, inputs: Mapping[str, torch.Tensor]) -> torch.Tensor:
         if not self.trace:
-            return self.model(*inputs)["T_world"]
-        key = tuple((t.shape, t.dtype, t.device) for t in inputs)
+            return self.model(**inputs)["T_world"]
+        names, tensors = tuple(inputs), tuple(inputs.values())
+        key = tuple((name, t.shape, t.dtype, t.device) for name, t in inputs.items())
         traced = self._traced.get(key)
         if traced is None:
             try:
@@ -161,13 +180,13 @@ class CloudPredictor:
                     # shapes, which is what the cache key holds; recent torch marks jit deprecated.
                     warnings.simplefilter("ignore", torch.jit.TracerWarning)
                     warnings.simplefilter("ignore", FutureWarning)
-                    traced = torch.jit.trace(_WorldPose(self.model), inputs, check_trace=False)
+                    traced = torch.jit.trace(_WorldPose(self.model, names), tensors, check_trace=False)
             except Exception as exc:  # a torch without TorchScript, or a model it cannot record
                 warnings.warn(f"predicting without a trace ({type(exc).__name__}: {exc})", stacklevel=4)
                 self.trace = False
                 return self._run(inputs)
             self._traced[key] = traced
-        return traced(*inputs)
+        return traced(*tensors)
 
     def _forward(
         self,

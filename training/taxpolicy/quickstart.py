@@ -19,6 +19,7 @@ from pathlib import Path
 
 from taxpolicy.bench import OURS, VARIANTS, markdown_tables, run_bench
 from taxpolicy.evaluate import evaluate_checkpoint, format_summary, write_json
+from taxpolicy.runtime import configure_cpu
 
 DEFAULT_TASK = "reach_target"
 
@@ -92,9 +93,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd(args: argparse.Namespace) -> int:
-    import torch
-
-    torch.set_num_threads(max(1, args.threads))
+    configure_cpu(args.threads)
     quickstart(
         args.out,
         args.task,

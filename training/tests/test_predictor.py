@@ -7,8 +7,9 @@ from _taxpose_tiny import tiny_config
 
 from taxpolicy.data import KeyframeDataset, preprocess_samples
 from taxpolicy.model import GripperBaseline, TaxPoseModel
+from taxpolicy.model.dgcnn import knn_graph
 from taxpolicy.policy import ModelPredictor
-from taxpolicy.predictor import CloudPredictor
+from taxpolicy.predictor import CloudPredictor, knn_graph_of
 from taxpolicy.synthetic import synthetic_samples
 from taxpolicy.train import forward_batch
 
@@ -39,6 +40,43 @@ def test_raw_clouds_are_prepared_as_for_training():
     np.testing.assert_allclose(CloudPredictor(taxpose).predict(*_raw(s)), want, rtol=0, atol=1e-9)
     grey = np.full_like(s["anchor_rgb"], 128)
     assert not np.allclose(CloudPredictor(taxpose).predict(*_raw(s)[:4], grey), want, atol=1e-6)
+
+
+def _model_frame(inputs, name):
+    """The coordinates the model builds its own graph on: TAX-Pose centres each cloud after moving the
+    anchor's centroid to the origin, the baseline centres its scene; both scale by coord_scale."""
+    if name == "scene_points":
+        return 10.0 * (inputs[name] - inputs[name].mean(dim=1, keepdim=True))
+    x = 10.0 * (inputs[name] - inputs["anchor_points"].mean(dim=1, keepdim=True))
+    return x - x.mean(dim=1, keepdim=True)
+
+
+def test_the_graphs_passed_in_are_the_models_own_neighbour_sets():
+    """The predictor's kNN graphs (``pytax.knn`` on the prepared world-frame clouds) hold, point by
+    point, the neighbours the model's ``knn_graph`` finds in its own frame, each row starting with the
+    point itself; so the pose is the one the model computes without them, bit for bit. (Exact
+    distances against torch's cdist: at a near-tie the two may pick different points, which changed
+    the attempts of 2 of 500 put_knife episodes and no outcome.)"""
+    cfg, taxpose, baseline = _models()
+    assert taxpose.cfg.coord_scale == baseline.cfg.coord_scale == 10.0
+    for seed in range(3):
+        s = synthetic_samples(1, seed=10 + seed)[0]
+        for model in (taxpose, baseline):
+            p = CloudPredictor(model, trace=False)
+            inputs = p.model_inputs(*_raw(s))
+            names = [n for n in inputs if n.endswith("_points")]
+            assert len(names) == (1 if model is baseline else 2)
+            for name in names:
+                graph = inputs[name.replace("points", "graph")]
+                own = knn_graph(_model_frame(inputs, name), cfg.model.k)
+                assert graph.shape == own.shape and graph.dtype == torch.int64
+                assert torch.equal(graph[..., 0], torch.arange(graph.shape[1])[None])
+                assert torch.equal(graph.sort(dim=-1).values, own.sort(dim=-1).values)
+            without = {n: t for n, t in inputs.items() if not n.endswith("_graph")}
+            with torch.inference_mode():
+                assert torch.equal(p.world_pose(inputs), model(**without)["T_world"])
+    three = torch.tensor([[0, 1, 2], [1, 0, 2], [2, 0, 1]])  # k is capped at the cloud's size
+    assert torch.equal(knn_graph_of(np.zeros((3, 3), np.float32), 8), three)
 
 
 def test_both_architectures_give_both_forms():

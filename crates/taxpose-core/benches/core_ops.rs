@@ -7,7 +7,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use taxpose_core::{
-    farthest_point_sample, procrustes, procrustes_batch_flat, remove_outliers, voxel_downsample,
+    farthest_point_sample, knn, procrustes, procrustes_batch_flat, remove_outliers,
+    voxel_downsample,
 };
 
 /// A tabletop-like cloud: a plane, three boxes' surfaces and a sphere, 1 mm noise (the same
@@ -130,5 +131,20 @@ fn bench_filters(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_procrustes, bench_fps, bench_filters);
+/// The DGCNN graph the predictor builds for each cloud of a prediction: 256 points, k = 12 (the
+/// `cpu` preset).
+fn bench_knn(c: &mut Criterion) {
+    let pts = surface_cloud(256, 3);
+    c.bench_function("knn_256_k12", |b| {
+        b.iter(|| knn(black_box(&pts), 12).unwrap())
+    });
+}
+
+criterion_group!(
+    benches,
+    bench_procrustes,
+    bench_fps,
+    bench_filters,
+    bench_knn
+);
 criterion_main!(benches);

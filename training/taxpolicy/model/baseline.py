@@ -44,11 +44,16 @@ class GripperBaseline(nn.Module):
             last.bias.copy_(torch.tensor([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]))
         self.mlp = nn.Sequential(*layers, last)
 
-    def forward(self, scene_points: torch.Tensor, phase: torch.Tensor) -> dict[str, torch.Tensor]:
+    def forward(
+        self, scene_points: torch.Tensor, phase: torch.Tensor, scene_graph: torch.Tensor | None = None
+    ) -> dict[str, torch.Tensor]:
+        """``scene_graph`` (B, N, k): the scene's kNN graph, built here when not given (as in
+        ``TaxPoseModel``)."""
         s = self.cfg.coord_scale
         origin = scene_points.mean(dim=1, keepdim=True)
         x = s * (scene_points - origin)
-        feat = self.encoder(x, knn_graph(x, self.cfg.k)).max(dim=1).values
+        graph = knn_graph(x, self.cfg.k) if scene_graph is None else scene_graph
+        feat = self.encoder(x, graph).max(dim=1).values
         out = self.mlp(torch.cat([feat, self.proj_onehot(phase.to(feat.dtype))], dim=-1))
         t_model = out[:, :3]
         r = rotation_from_6d(out[:, 3:]).double()

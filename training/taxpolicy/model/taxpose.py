@@ -26,7 +26,10 @@ class TaxPoseModel(nn.Module):
     (``clouds.shape_features``).
 
     Inputs are prepared tensors (``cfg.n_points`` points, RGB in [0, 1]); raw observations go through
-    ``taxpolicy.predictor.CloudPredictor``.
+    ``taxpolicy.predictor.CloudPredictor``. ``action_graph`` / ``anchor_graph`` (B, N, k) are the clouds'
+    kNN graphs when the caller already has them (the predictor's come from ``pytax.knn``); without
+    them the model builds them with ``knn_graph``. The graph is a set of neighbours per point (the
+    encoder's max over them ignores their order), so any exact kNN gives the same output.
     """
 
     def __init__(self, cfg: ModelConfig) -> None:
@@ -66,6 +69,8 @@ class TaxPoseModel(nn.Module):
         phase: torch.Tensor,
         action_rgb: torch.Tensor | None = None,
         anchor_rgb: torch.Tensor | None = None,
+        action_graph: torch.Tensor | None = None,
+        anchor_graph: torch.Tensor | None = None,
     ) -> dict[str, torch.Tensor]:
         cfg, s = self.cfg, self.cfg.coord_scale
         origin = anchor_points.mean(dim=1, keepdim=True)
@@ -76,8 +81,10 @@ class TaxPoseModel(nn.Module):
         if cfg.use_rgb and (action_rgb is None or anchor_rgb is None):
             raise ValueError("this model was configured with use_rgb: pass action_rgb and anchor_rgb")
         early_a, early_b = (action_rgb, anchor_rgb) if self.rgb_edges else (None, None)
-        phi_a = self.encoder_action(xc, knn_graph(xc, cfg.k), early_a)
-        phi_b = self.encoder_anchor(yc, knn_graph(yc, cfg.k), early_b)
+        graph_a = knn_graph(xc, cfg.k) if action_graph is None else action_graph
+        graph_b = knn_graph(yc, cfg.k) if anchor_graph is None else anchor_graph
+        phi_a = self.encoder_action(xc, graph_a, early_a)
+        phi_b = self.encoder_anchor(yc, graph_b, early_b)
         if cfg.use_rgb:
             phi_a = self.rgb_action(phi_a, action_rgb)
             phi_b = self.rgb_anchor(phi_b, anchor_rgb)
