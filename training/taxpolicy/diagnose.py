@@ -151,7 +151,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd(args: argparse.Namespace) -> int:
-
     from taxpolicy.checkpoint import load_checkpoint
 
     configure_cpu(args.threads)

@@ -29,7 +29,8 @@ class TaxPoseModel(nn.Module):
     ``taxpolicy.predictor.CloudPredictor``. ``action_graph`` / ``anchor_graph`` (B, N, k) are the clouds'
     kNN graphs when the caller already has them (the predictor's come from ``pytax.knn``); without
     them the model builds them with ``knn_graph``. The graph is a set of neighbours per point (the
-    encoder's max over them ignores their order), so any exact kNN gives the same output.
+    encoder's max over them ignores their order), so a graph with the same neighbour sets gives the
+    same output.
     """
 
     def __init__(self, cfg: ModelConfig) -> None:
