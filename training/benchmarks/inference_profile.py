@@ -7,7 +7,8 @@ as trained. Prints the median latency of ``ModelPredictor`` (extraction of the c
 preparation included) and of the model alone (the clouds' kNN graphs and the forward pass), each with
 the model traced (the default) and eager, the two alternated, the page faults per prediction, and
 torch's operator table over ten traced predictions. ``--malloc default`` leaves glibc's thresholds as
-they are instead of ``taxpolicy.runtime.retain_freed_memory`` (what every ``taxpolicy`` command sets).
+they are instead of ``taxpolicy.runtime.retain_freed_memory`` (what the predicting ``taxpolicy``
+commands set).
 """
 
 from __future__ import annotations

@@ -1,5 +1,7 @@
-"""Process-wide settings for CPU work, set once by each command: torch's thread count, and how the C
-library hands freed memory back to the kernel.
+"""Process-wide settings for CPU work, set once by the commands that predict (``eval``, ``bench``,
+``quickstart``, ``diagnose``) and by evaluation workers: torch's thread count, and how the C library
+hands freed memory back to the kernel. (``train`` sets its thread count alone: training steps gained
+nothing from the memory setting, 3.34 against 3.35-3.39 steps/s.)
 
 glibc gives the top of its heap back once more than 128 KiB of it is free, and serves large blocks
 with fresh pages (its thresholds adapt, but not to a pattern of many blocks of a few hundred KiB
