@@ -27,7 +27,7 @@ def retain_freed_memory(trim_threshold: int = 64 << 20, mmap_threshold: int = 32
     both (False off glibc, where nothing changes)."""
     try:
         mallopt = ctypes.CDLL(None).mallopt
-    except (OSError, AttributeError):
+    except (OSError, AttributeError, TypeError):  # no C library to open (Windows), or no mallopt
         return False
     mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
     trimmed = bool(mallopt(_M_TRIM_THRESHOLD, trim_threshold))
