@@ -26,7 +26,6 @@ from torch.profiler import ProfilerActivity, profile
 from taxpolicy.config import get_config
 from taxpolicy.model import build_model
 from taxpolicy.policy import ModelPredictor, PolicyConfig, TaxPolicy, make_env
-from taxpolicy.predictor import CloudPredictor, knn_graph_of
 from taxpolicy.runtime import retain_freed_memory
 
 
@@ -56,21 +55,6 @@ def alternated(calls: dict[str, Callable[[], Any]], repeats: int) -> dict[str, l
                 call()
                 times[name].append(1000 * (time.perf_counter() - t))
     return times
-
-
-def model_call(cloud: CloudPredictor, inputs: dict[str, torch.Tensor]) -> Callable[[], Any]:
-    """The model's share of a prediction: the kNN graphs of the prepared clouds, then the forward pass."""
-    k = cloud.cfg.k
-
-    def call() -> Any:
-        graphs = {
-            name.replace("points", "graph"): knn_graph_of(t[0].numpy(), k)[None]
-            for name, t in inputs.items()
-            if name.endswith("_points")
-        }
-        return cloud.world_pose(inputs | graphs)
-
-    return call
 
 
 def main() -> None:
@@ -111,8 +95,9 @@ def main() -> None:
         {
             "traced": lambda: predictor(*probe.first),
             "eager": lambda: eager(*probe.first),
-            "traced model": model_call(predictor.cloud, inputs),
-            "eager model": model_call(eager.cloud, inputs),
+            # The model's share of a prediction: the clouds' kNN graphs, then the forward pass.
+            "traced model": lambda: predictor.cloud.world_pose(predictor.cloud.with_graphs(inputs)),
+            "eager model": lambda: eager.cloud.world_pose(eager.cloud.with_graphs(inputs)),
         },
         args.repeats,
     )

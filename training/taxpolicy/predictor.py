@@ -137,19 +137,27 @@ class CloudPredictor:
         use, shape = self.cfg.label_budget, self.cfg.uses_shape_features  # they need label_budget
         xa, ca = prepare_cloud(action_points, action_rgb, n, labels=labels[0] if use else None, shape=shape)
         xb, cb = prepare_cloud(anchor_points, anchor_rgb, n, labels=labels[1] if use else None, shape=shape)
-        k = self.cfg.k
         if self.is_baseline:
-            scene = np.concatenate([xa, xb])
-            inputs = {"scene_points": torch.from_numpy(scene), "phase": phase[0]}
-            inputs["scene_graph"] = knn_graph_of(scene, k)
+            inputs = {"scene_points": torch.from_numpy(np.concatenate([xa, xb])), "phase": phase[0]}
         else:
             inputs = {"action_points": torch.from_numpy(xa), "anchor_points": torch.from_numpy(xb)}
             inputs["phase"] = phase[0]
             if self.use_rgb:
                 inputs |= {"action_rgb": torch.from_numpy(ca), "anchor_rgb": torch.from_numpy(cb)}
-            inputs |= {"action_graph": knn_graph_of(xa, k), "anchor_graph": knn_graph_of(xb, k)}
         dev = next(self.model.parameters()).device
-        return {name: t[None].to(dev) for name, t in inputs.items()}
+        graphed = self.with_graphs({name: t[None] for name, t in inputs.items()})
+        return {name: t.to(dev) for name, t in graphed.items()}
+
+    def with_graphs(self, inputs: Mapping[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """``inputs`` (batch 1) with the kNN graph of each cloud ``X_points`` as ``X_graph``, built
+        from the points as they are now (``knn_graph_of``), on the points' device."""
+        k = self.cfg.k
+        graphs = {
+            name.removesuffix("_points") + "_graph": knn_graph_of(t[0].cpu().numpy(), k)[None].to(t.device)
+            for name, t in inputs.items()
+            if name.endswith("_points")
+        }
+        return {**inputs, **graphs}
 
     @torch.inference_mode()
     def world_pose(self, inputs: Mapping[str, torch.Tensor]) -> torch.Tensor:
