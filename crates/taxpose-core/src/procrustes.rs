@@ -197,10 +197,7 @@ fn weighted_covariance<T: Copy + Into<f64>>(
     let (Some(s0), Some(d0)) = (src.first().map(v), dst.first().map(v)) else {
         return two_pass_covariance(src, dst, weights);
     };
-    let m = match weights {
-        Some(w) => raw_moments(src, dst, |i| w[i].into(), s0, d0),
-        None => raw_moments(src, dst, |_| 1.0, s0, d0),
-    };
+    let m = moments(src, dst, weights, s0, d0);
     let (ms, md) = (
         Vector3::new(m.ms[0], m.ms[1], m.ms[2]),
         Vector3::new(m.md[0], m.md[1], m.md[2]),
@@ -226,6 +223,20 @@ struct RawMoments {
     md: [f64; 4],
     /// Column c: `sum w s d_c`.
     msd_columns: [[f64; 4]; 3],
+}
+
+/// [`raw_moments`] with the weights given, or 1 for every point.
+fn moments<T: Copy + Into<f64>>(
+    src: &[[T; 3]],
+    dst: &[[T; 3]],
+    weights: Option<&[T]>,
+    s0: [f64; 3],
+    d0: [f64; 3],
+) -> RawMoments {
+    match weights {
+        Some(w) => raw_moments(src, dst, |i| w[i].into(), s0, d0),
+        None => raw_moments(src, dst, |_| 1.0, s0, d0),
+    }
 }
 
 /// The moment loop of [`weighted_covariance`] with the three axes of a point in the lanes of a
@@ -401,10 +412,7 @@ mod tests {
     fn check<T: Copy + Into<f64>>(src: &[[T; 3]], dst: &[[T; 3]], weights: Option<&[T]>) {
         let v = |p: &[T; 3]| [p[0].into(), p[1].into(), p[2].into()];
         let (s0, d0) = (v(&src[0]), v(&dst[0]));
-        let m = match weights {
-            Some(w) => raw_moments(src, dst, |i| w[i].into(), s0, d0),
-            None => raw_moments(src, dst, |_| 1.0, s0, d0),
-        };
+        let m = moments(src, dst, weights, s0, d0);
         let (wsum, wmin, positive, ms, md, msd) = scalar_moments(src, dst, weights, s0, d0);
         let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&[m.wsum, m.wmin]), bits(&[wsum, wmin]));
