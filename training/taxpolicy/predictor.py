@@ -11,7 +11,7 @@ With ``trace`` (the default) the forward pass runs as a TorchScript trace of the
 first prediction for each set of input names and shapes: the same operators in the same order, so the
 same pose bit for bit (tested), without Python's per-operator cost. The ``cpu`` model with RGB on one
 thread went from 13.2-14.1 to 11.3-12.0 ms per forward pass (``training/benchmarks/inference_profile.py``,
-a quiet machine), and to 9.1-10.1 ms for the graphs and the forward pass together once the graphs came
+a quiet machine), and to 9.2-10.5 ms for the graphs and the forward pass together once the graphs came
 from Rust and the command kept its freed memory (``taxpolicy.runtime``). The trace shares the model's
 parameters and buffers, so weights changed in place (an optimizer step, ``load_state_dict``) are seen;
 a model whose structure changes needs a new predictor.
