@@ -11,7 +11,9 @@ Run it with the project's venv (it imports pytax and numpy). The peer scripts in
 * ``physics``: Panda + 3 cubes under motor targets at 240 Hz: criterion's
   ``physics_step_panda_3_cubes_240hz`` (``crates/taxsim/benches/sim.rs``) and the per-joint tracking
   error (``examples/tracking.rs``), against MuJoCo and PyBullet with control every step; both
-  also without the inertial feed-forward (``PhysicsSettings::inertial_feedforward``).
+  also without the inertial feed-forward (``PhysicsSettings::inertial_feedforward``), and the
+  steps/s with the resting fingers not welded (``weld_resting_fingers``) and the cubes kept
+  awake (``objects_sleep``).
 * ``render``: our five cameras, RGB + depth + labels, at 128 and 256 px (criterion
   ``render_5_cameras_*``), against one camera of MuJoCo (EGL, no shadows or MSAA, RGB + depth +
   segmentation) and PyBullet's TinyRenderer.
@@ -98,6 +100,8 @@ def physics(peer_python: str) -> dict[str, Any]:
     ours = _criterion("taxsim", "sim", ["physics_step_panda_3_cubes_240hz"])
     step_s = ours["physics_step_panda_3_cubes_240hz"]
     plain_s = ours["physics_step_panda_3_cubes_240hz_no_feedforward"]
+    fingers_free_s = ours["physics_step_panda_3_cubes_240hz_fingers_free"]
+    awake_s = ours["physics_step_panda_3_cubes_240hz_objects_awake"]
     per_joint, per_joint_plain = _tracking(), _tracking("--no-feedforward")
     mj = _peer(peer_python, "mujoco_arm.py")["physics"]
     pb = _peer(peer_python, "pybullet_panda.py")["physics"]
@@ -109,6 +113,8 @@ def physics(peer_python: str) -> dict[str, Any]:
         "ours_no_feedforward_steps_per_s": 1.0 / plain_s,
         "ours_no_feedforward_tracking_mrad_per_joint": per_joint_plain,
         "ratio_no_feedforward_vs_mujoco": (1.0 / plain_s) / mj_rate,
+        "ours_fingers_free_steps_per_s": 1.0 / fingers_free_s,
+        "ours_objects_awake_steps_per_s": 1.0 / awake_s,
         "mujoco_steps_per_s": mj_rate,
         "pybullet_steps_per_s": pb_rate,
         "ratio_vs_mujoco": (1.0 / step_s) / mj_rate,

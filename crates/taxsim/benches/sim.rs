@@ -60,6 +60,27 @@ fn physics(c: &mut Criterion) {
         "physics_step_panda_3_cubes_240hz_no_feedforward",
         no_feedforward,
     );
+    // What welding the resting fingers to the hand (seven multibody DOFs and eight links instead
+    // of nine and ten) saves.
+    let fingers_free = PhysicsSettings {
+        weld_resting_fingers: false,
+        ..PhysicsSettings::default()
+    };
+    bench_steps(
+        c,
+        "physics_step_panda_3_cubes_240hz_fingers_free",
+        fingers_free,
+    );
+    // What letting the resting cubes sleep saves.
+    let objects_awake = PhysicsSettings {
+        objects_sleep: false,
+        ..PhysicsSettings::default()
+    };
+    bench_steps(
+        c,
+        "physics_step_panda_3_cubes_240hz_objects_awake",
+        objects_awake,
+    );
 }
 
 fn rendering(c: &mut Criterion) {

@@ -18,6 +18,14 @@ pub struct PhysicsSettings {
     /// velocity-dependent forces of the last step (`world::feedforward`): the motors correct only
     /// what it missed, and every joint tracks the anchors' sinusoid within 0.05 mrad at one sweep.
     pub inertial_feedforward: bool,
+    /// Weld each finger to the hand while it rests at its command (`world::fingers`): the arm's
+    /// multibody then has eight links and seven DOFs instead of ten and nine, and the physics
+    /// benchmark's step takes 13.6-13.9 us instead of 19.1-19.3.
+    pub weld_resting_fingers: bool,
+    /// Let objects at rest sleep (rapier's islands): a sleeping object costs no contact or
+    /// solver work until something touches it. Sprung bodies (push_button's plate) stay awake.
+    /// The benchmark's three resting cubes: 13.6-13.9 us per step asleep, 15.2-15.4 awake.
+    pub objects_sleep: bool,
     /// Acceleration-based joint motor gains (1/s^2, 1/s).
     pub motor_stiffness: f64,
     pub motor_damping: f64,
@@ -41,6 +49,8 @@ impl Default for PhysicsSettings {
             solver_iterations: 1,
             pgs_iterations: 1,
             inertial_feedforward: true,
+            weld_resting_fingers: true,
+            objects_sleep: true,
             motor_stiffness: 1e6,
             motor_damping: 2000.0,
             finger_force: 20.0,

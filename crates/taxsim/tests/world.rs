@@ -151,3 +151,85 @@ fn a_grasped_block_follows_the_hand_and_falls_when_released() {
         p.translation.z
     );
 }
+
+/// The fingers' bodies in the hand's frame.
+fn fingers_in_hand(sim: &Sim) -> [Vector3<f64>; 2] {
+    let hand = sim.hand_pose();
+    let poses = sim.link_poses();
+    ["panda_leftfinger", "panda_rightfinger"].map(|name| {
+        let p = poses.iter().find(|b| b.name == name).unwrap().pose;
+        (hand.inverse() * p).translation.vector
+    })
+}
+
+fn robot_dofs(sim: &Sim) -> usize {
+    sim.physics
+        .multibody_joints
+        .get(sim.robot.arm[0])
+        .unwrap()
+        .0
+        .ndofs()
+}
+
+#[test]
+fn resting_fingers_are_welded_and_travel_as_before_when_commanded() {
+    let welding = PhysicsSettings::default();
+    let plain = PhysicsSettings {
+        weld_resting_fingers: false,
+        ..welding
+    };
+    let mut sims = [welding, plain].map(|s| Sim::new(&[table()], &HOME, s).unwrap());
+    for sim in &mut sims {
+        sim.step();
+    }
+    assert!(sims[0].fingers_welded() && !sims[1].fingers_welded());
+    assert_eq!((robot_dofs(&sims[0]), robot_dofs(&sims[1])), (7, 9));
+    let f = sims[0].finger_positions();
+    assert!(
+        f.iter().all(|f| (f - 0.04).abs() < 1e-6),
+        "open fingers at {f:?}"
+    );
+
+    // Closing frees the fingers at once; both worlds move them alike, and once closed the
+    // welding one welds them again where they stopped.
+    for sim in &mut sims {
+        sim.command_fingers(0.0);
+        sim.step();
+    }
+    assert!(!sims[0].fingers_welded());
+    assert_eq!(robot_dofs(&sims[0]), 9);
+    for step in 0..240 {
+        let [a, b] = [fingers_in_hand(&sims[0]), fingers_in_hand(&sims[1])];
+        for i in 0..2 {
+            assert!(
+                (a[i] - b[i]).norm() < 1e-4,
+                "step {step}, finger {i}: {:?} welding, {:?} not",
+                a[i],
+                b[i]
+            );
+        }
+        let before = sims[0].snapshot();
+        let was_welded = sims[0].fingers_welded();
+        for sim in &mut sims {
+            sim.step();
+        }
+        if !was_welded && sims[0].fingers_welded() {
+            // The weld moves the fingers' colliders onto the hand where they were.
+            let after = sims[0].snapshot();
+            for (a, b) in before.items.iter().zip(&after.items) {
+                assert!((a.pose.translation - b.pose.translation).length() < 1e-5);
+            }
+        }
+    }
+    assert!(sims[0].fingers_welded());
+    let f = sims[0].finger_positions();
+    assert!(f.iter().all(|f| f.abs() < 1e-3), "closed fingers at {f:?}");
+    // Welded, the fingers stay where they were welded while the arm holds its pose.
+    let welded = fingers_in_hand(&sims[0]);
+    for _ in 0..60 {
+        sims[0].step();
+    }
+    let later = fingers_in_hand(&sims[0]);
+    assert!((0..2).all(|i| (later[i] - welded[i]).norm() < 1e-5));
+    assert_eq!(sims[0].finger_velocities(), [0.0, 0.0]);
+}

@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 
 use nalgebra::{Isometry3, Vector3};
-use rapier3d::prelude::{Pose, RigidBodyHandle};
+use rapier3d::prelude::RigidBodyHandle;
 use taxpose_core::episode::{Geometry, SceneShape};
 use taxpose_core::{Episode, Event, Frame, KeyframeParams};
 
@@ -84,12 +84,14 @@ pub fn scene_shapes(sim: &Sim) -> Vec<SceneShape> {
         body_names.insert(o.body, (o.spec.name.clone(), fixed));
     }
     let mut out = Vec::new();
-    for (i, (_, c)) in sim.physics.colliders.iter().enumerate() {
-        let Some(parent) = c.parent() else { continue };
+    for (i, (handle, c)) in sim.physics.colliders.iter().enumerate() {
+        let Some((parent, local)) = sim.collider_frame(handle) else {
+            continue;
+        };
         let Some((body_name, fixed)) = body_names.get(&parent) else {
             continue;
         };
-        let local = to_iso(c.position_wrt_parent().unwrap_or(&Pose::IDENTITY));
+        let local = to_iso(&local);
         let robot = sim.robot.bodies.iter().any(|(_, h)| *h == parent);
         let (frame, pose) = if *fixed && !robot {
             ("world".to_owned(), to_iso(c.position()))

@@ -52,6 +52,11 @@ impl Sim {
         self.physics
             .impulse_joints
             .insert(parent, child, joint, true);
+        // Sprung bodies stay awake: with push_button's plate allowed to sleep at rest, the
+        // expert's press of seed 78 popped back before the success test read it.
+        if let Some(b) = self.physics.bodies.get_mut(child) {
+            *b.activation_mut() = RigidBodyActivation::cannot_sleep();
+        }
         Ok(())
     }
 
@@ -72,7 +77,9 @@ impl Sim {
             .labels
             .add(&spec.name, spec.label_kind(), spec.graspable, spec.color);
         let builder = match spec.kind {
-            BodyKind::Dynamic { .. } => RigidBodyBuilder::dynamic().can_sleep(false),
+            BodyKind::Dynamic { .. } => {
+                RigidBodyBuilder::dynamic().can_sleep(self.settings.objects_sleep)
+            }
             BodyKind::Fixed | BodyKind::Visual => RigidBodyBuilder::fixed(),
         };
         let body = self.physics.insert_body(builder.pose(to_pose(&spec.pose)));

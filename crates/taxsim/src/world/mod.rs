@@ -1,10 +1,12 @@
 //! The simulated world: rapier physics with the Panda multibody, the table and a task's objects,
 //! joint-motor control, and RLBench's "stable fake grasp".
 //!
-//! `bodies` turns a scene's objects and springs into rapier bodies; `grasp` is the grasp.
+//! `bodies` turns a scene's objects and springs into rapier bodies; `fingers` drives the gripper;
+//! `grasp` is the grasp.
 
 mod bodies;
 mod feedforward;
+mod fingers;
 mod grasp;
 
 use nalgebra::Isometry3;
@@ -13,6 +15,8 @@ use rapier3d::prelude::*;
 use taxpose_core::{BodyPose, LabelKind};
 
 use self::feedforward::Feedforward;
+use self::fingers::Weld;
+pub use self::fingers::FINGER_OPEN;
 use self::grasp::Attachment;
 use crate::convert::to_iso;
 use crate::error::{SimError, SimResult};
@@ -20,9 +24,6 @@ use crate::labels::LabelMap;
 use crate::physics::PhysicsSettings;
 use crate::robot::{build_robot, RobotBodies};
 use crate::scene::{BodyKind, ObjectSpec, SceneSpec, ROBOT_BASE};
-
-/// Finger joint travel (m per finger) of a fully open Panda gripper.
-pub const FINGER_OPEN: f64 = 0.04;
 
 /// A task body in the world.
 #[derive(Debug, Clone)]
@@ -45,6 +46,8 @@ pub struct Sim {
     attached: Option<Attachment>,
     finger_cmd: f64,
     finger_target: f64,
+    /// Set while the resting fingers are welded to the hand.
+    finger_weld: Option<Weld>,
     /// Arm joint positions before the latest physics step, for [`Sim::joint_position_rates`].
     q_before_step: JointVector,
     arm_target: JointVector,
@@ -110,6 +113,7 @@ impl Sim {
             attached: None,
             finger_cmd: FINGER_OPEN,
             finger_target: FINGER_OPEN,
+            finger_weld: None,
             q_before_step: *q0,
             arm_target: *q0,
             arm_target_acceleration: [0.0; DOF],
@@ -125,6 +129,7 @@ impl Sim {
 
     /// Puts the arm at `q` (and the fingers at `finger`) at rest, motors holding it there.
     pub fn teleport_arm(&mut self, q: &JointVector, finger: f64) -> SimResult<()> {
+        self.unweld_fingers();
         let handles: Vec<(MultibodyJointHandle, f64, usize)> = self
             .robot
             .arm
@@ -202,51 +207,9 @@ impl Sim {
         }
     }
 
-    fn apply_finger_motor(&mut self, velocity: f64) {
-        let (k, d) = self.settings.finger_gains();
-        let (k, d) = (k as f32, d as f32);
-        for h in self.robot.fingers {
-            if let Some((mb, id)) = self.physics.multibody_joints.get_mut(h) {
-                if let Some(link) = mb.link_mut(id) {
-                    link.joint.data.set_motor(
-                        JointAxis::LinX,
-                        self.finger_cmd as f32,
-                        velocity as f32,
-                        k,
-                        d,
-                    );
-                }
-            }
-        }
-    }
-
-    /// Where the fingers should go (m per finger, 0 closed .. 0.04 open); they travel there at
-    /// `settings.finger_speed` over the next steps.
-    pub fn command_fingers(&mut self, opening: f64) {
-        self.finger_target = opening.clamp(0.0, FINGER_OPEN);
-    }
-
-    /// Stops the fingers where they are (used once an object is attached: the fingers would
-    /// otherwise close through it, since robot-object contacts become self-contacts).
-    pub fn freeze_fingers(&mut self) {
-        let f = self.finger_positions();
-        let now = (f[0] + f[1]) / 2.0;
-        self.finger_cmd = now;
-        self.finger_target = now;
-        self.apply_finger_motor(0.0);
-    }
-
-    /// True while the finger command is still travelling.
-    pub fn fingers_moving(&self) -> bool {
-        (self.finger_cmd - self.finger_target).abs() > 1e-9
-    }
-
     /// One physics step.
     pub fn step(&mut self) {
-        let max_step = self.settings.finger_speed * self.settings.dt;
-        let delta = (self.finger_target - self.finger_cmd).clamp(-max_step, max_step);
-        self.finger_cmd += delta;
-        self.apply_finger_motor(delta / self.settings.dt);
+        self.step_fingers();
         self.q_before_step = self.joint_positions();
         let qdd = std::mem::replace(&mut self.arm_target_acceleration, [0.0; DOF]);
         if let Some((mb, _)) = self.physics.multibody_joints.get(self.robot.arm[0]) {
@@ -309,19 +272,6 @@ impl Sim {
         std::array::from_fn(|i| (q[i] - self.q_before_step[i]) / dt)
     }
 
-    pub fn finger_positions(&self) -> [f64; 2] {
-        std::array::from_fn(|i| self.joint_coord(self.robot.fingers[i], 0).0)
-    }
-
-    pub fn finger_velocities(&self) -> [f64; 2] {
-        std::array::from_fn(|i| self.joint_coord(self.robot.fingers[i], 0).1)
-    }
-
-    /// RLBench's rule: open while the first finger is more than 90% open.
-    pub fn gripper_open(&self) -> bool {
-        self.finger_positions()[0] / FINGER_OPEN > 0.9
-    }
-
     /// TCP pose from the measured joint positions (f64 forward kinematics of the URDF model).
     pub fn tcp_pose(&self) -> Isometry3<f64> {
         self.panda.fk_tcp(&self.joint_positions())
@@ -382,7 +332,11 @@ impl Sim {
             .iter()
             .map(|(name, h)| BodyPose {
                 name: name.clone(),
-                pose: to_iso(self.physics.bodies[*h].position()),
+                pose: to_iso(
+                    &self
+                        .welded_finger_pose(*h)
+                        .unwrap_or(*self.physics.bodies[*h].position()),
+                ),
             })
             .collect()
     }
