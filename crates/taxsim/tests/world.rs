@@ -232,4 +232,21 @@ fn resting_fingers_are_welded_and_travel_as_before_when_commanded() {
     let later = fingers_in_hand(&sims[0]);
     assert!((0..2).all(|i| (later[i] - welded[i]).norm() < 1e-5));
     assert_eq!(sims[0].finger_velocities(), [0.0, 0.0]);
+    // The episode's scene geometry still gives the fingers' shapes in their own frames.
+    let frames = |sim: &Sim| -> Vec<(String, [f64; 3])> {
+        taxsim::env::scene_shapes(sim)
+            .into_iter()
+            .filter(|s| s.frame.contains("finger"))
+            .map(|s| (s.frame, s.pose.translation.vector.into()))
+            .collect()
+    };
+    let (a, b) = (frames(&sims[0]), frames(&sims[1]));
+    assert!(!a.is_empty() && a.len() == b.len());
+    for ((fa, pa), (fb, pb)) in a.iter().zip(&b) {
+        assert_eq!(fa, fb);
+        assert!(
+            (0..3).all(|k| (pa[k] - pb[k]).abs() < 1e-6),
+            "{fa}: {pa:?} vs {pb:?}"
+        );
+    }
 }
