@@ -1,6 +1,7 @@
 //! Physics settings, from the measured probe in `reference/taxsim-spike-notes.md` (and our own
 //! benchmarks): 240 Hz physics, one solver iteration, stiff acceleration-based motors with
-//! velocity and inertial feed-forward, ideal gravity compensation of the arm, stiff contacts.
+//! velocity and inertial feed-forward, ideal gravity compensation of the arm, stiff contacts,
+//! fingers welded to the hand while they rest and objects that sleep at rest.
 
 /// Physics and actuation parameters of a simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
