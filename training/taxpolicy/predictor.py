@@ -86,7 +86,8 @@ class CloudPredictor:
         convert = self.is_baseline != next_tcp
         tcp = self._tcp(tcp_pose) if convert else None
         labels = (action_labels, anchor_labels)
-        out = self._forward(action_points, anchor_points, phase_index, action_rgb, anchor_rgb, labels)
+        inputs = self.model_inputs(action_points, anchor_points, phase_index, action_rgb, anchor_rgb, labels)
+        out = self.world_pose(inputs)[0].cpu().numpy().astype(np.float64)  # the model's T_world
         if tcp is None:
             return out
         return out @ tcp if next_tcp else out @ np.linalg.inv(tcp)
@@ -195,16 +196,3 @@ class CloudPredictor:
                 return self._run(inputs)
             self._traced[key] = traced
         return traced(*tensors)
-
-    def _forward(
-        self,
-        action_points: Any,
-        anchor_points: Any,
-        phase_index: int,
-        action_rgb: Any,
-        anchor_rgb: Any,
-        labels: tuple[Any, Any],
-    ) -> np.ndarray:
-        """The model's own output, ``T_world`` (4, 4) float64, for one raw sample."""
-        inputs = self.model_inputs(action_points, anchor_points, phase_index, action_rgb, anchor_rgb, labels)
-        return self.world_pose(inputs)[0].cpu().numpy().astype(np.float64)

@@ -45,42 +45,42 @@ fn bench_steps(c: &mut Criterion, name: &str, settings: PhysicsSettings) {
 }
 
 fn physics(c: &mut Criterion) {
-    bench_steps(
-        c,
-        "physics_step_panda_3_cubes_240hz",
-        PhysicsSettings::default(),
-    );
-    // What the inertial feed-forward (every joint within 0.05 mrad instead of 2) costs.
-    let no_feedforward = PhysicsSettings {
-        inertial_feedforward: false,
-        ..PhysicsSettings::default()
-    };
-    bench_steps(
-        c,
-        "physics_step_panda_3_cubes_240hz_no_feedforward",
-        no_feedforward,
-    );
-    // What welding the resting fingers to the hand (seven multibody DOFs and eight links instead
-    // of nine and ten) saves.
-    let fingers_free = PhysicsSettings {
-        weld_resting_fingers: false,
-        ..PhysicsSettings::default()
-    };
-    bench_steps(
-        c,
-        "physics_step_panda_3_cubes_240hz_fingers_free",
-        fingers_free,
-    );
-    // What letting the resting cubes sleep saves.
-    let objects_awake = PhysicsSettings {
-        objects_sleep: false,
-        ..PhysicsSettings::default()
-    };
-    bench_steps(
-        c,
-        "physics_step_panda_3_cubes_240hz_objects_awake",
-        objects_awake,
-    );
+    let default = PhysicsSettings::default();
+    let variants = [
+        ("", default),
+        // What the inertial feed-forward (every joint within 0.05 mrad instead of 2) costs.
+        (
+            "_no_feedforward",
+            PhysicsSettings {
+                inertial_feedforward: false,
+                ..default
+            },
+        ),
+        // What welding the resting fingers to the hand (eight multibody links and seven DOFs
+        // instead of ten and nine) saves.
+        (
+            "_fingers_free",
+            PhysicsSettings {
+                weld_resting_fingers: false,
+                ..default
+            },
+        ),
+        // What letting the resting cubes sleep saves.
+        (
+            "_objects_awake",
+            PhysicsSettings {
+                objects_sleep: false,
+                ..default
+            },
+        ),
+    ];
+    for (suffix, settings) in variants {
+        bench_steps(
+            c,
+            &format!("physics_step_panda_3_cubes_240hz{suffix}"),
+            settings,
+        );
+    }
 }
 
 fn rendering(c: &mut Criterion) {
