@@ -210,6 +210,7 @@ impl Sim {
         let hand = self.robot.hand_body;
         self.physics.bodies[hand].set_additional_mass_properties(weld.hand_mass, false);
         let hand_pose = *self.physics.bodies[hand].position();
+        let mut openings = Vec::with_capacity(2);
         for (h, f) in self.robot.fingers.into_iter().zip(weld.fingers) {
             let body = RigidBodyHandle(h.0);
             let p = &mut self.physics;
@@ -221,17 +222,10 @@ impl Sim {
             }
             // Cannot fail: the finger is free and the hand is in the arm's multibody.
             let _ = p.multibody_joints.insert(hand, body, f.joint, false);
-            if let Some((mb, id)) = p.multibody_joints.get_mut(h) {
-                let Some(dof) = mb.link(id).map(|l| l.assembly_id()) else {
-                    continue;
-                };
-                let mut disp = vec![0.0f32; mb.ndofs()];
-                disp[dof] = f.opening as f32;
-                mb.apply_displacements(&disp);
-                mb.forward_kinematics(&p.bodies, false);
-                mb.update_rigid_bodies(&mut p.bodies, true);
-            }
+            openings.push((h, f.opening, 0));
         }
+        // Cannot fail either: both fingers are links of the arm's multibody again.
+        let _ = self.move_joints(&openings, false);
     }
 
     /// The robot body a collider belongs to and its pose in that body's frame, as the robot

@@ -138,6 +138,25 @@ impl Sim {
             .map(|(h, &v)| (*h, v, 3))
             .chain(self.robot.fingers.iter().map(|h| (*h, finger, 0)))
             .collect();
+        self.move_joints(&handles, true)?;
+        self.set_arm_targets(q, &[0.0; DOF]);
+        self.feedforward.reset();
+        self.finger_cmd = finger;
+        self.finger_target = finger;
+        self.apply_finger_motor(0.0);
+        // At rest: the next position rate reads zero, not the jump of the teleport.
+        self.q_before_step = self.joint_positions();
+        Ok(())
+    }
+
+    /// Moves each `(joint, value, coordinate index)` of the robot's multibody to `value` by the
+    /// multibody's own displacement (with `at_rest`, every joint's velocity is zeroed too), then
+    /// poses its bodies.
+    pub(super) fn move_joints(
+        &mut self,
+        targets: &[(MultibodyJointHandle, f64, usize)],
+        at_rest: bool,
+    ) -> SimResult<()> {
         let (mb, _) = self
             .physics
             .multibody_joints
@@ -145,7 +164,7 @@ impl Sim {
             .ok_or_else(|| SimError::Robot("robot multibody missing".into()))?;
         mb.forward_kinematics(&self.physics.bodies, true);
         let mut disp = vec![0.0f32; mb.ndofs()];
-        for &(h, target, coord) in &handles {
+        for &(h, target, coord) in targets {
             let link_id = self
                 .physics
                 .multibody_joints
@@ -166,16 +185,11 @@ impl Sim {
             .get_mut(self.robot.arm[0])
             .expect("checked above");
         mb.apply_displacements(&disp);
-        mb.generalized_velocity_mut().fill(0.0);
+        if at_rest {
+            mb.generalized_velocity_mut().fill(0.0);
+        }
         mb.forward_kinematics(&self.physics.bodies, false);
         mb.update_rigid_bodies(&mut self.physics.bodies, true);
-        self.set_arm_targets(q, &[0.0; DOF]);
-        self.feedforward.reset();
-        self.finger_cmd = finger;
-        self.finger_target = finger;
-        self.apply_finger_motor(0.0);
-        // At rest: the next position rate reads zero, not the jump of the teleport.
-        self.q_before_step = self.joint_positions();
         Ok(())
     }
 
