@@ -25,11 +25,15 @@ Run it with the project's venv (it imports pytax and numpy). The peer scripts in
   with one worker and with two; ours only.
 
 A machine shared with other work slows both sides; every result records the load average.
+``--beside-evals N`` adds that load on purpose: N ``taxpolicy eval --oracle`` runs (stack_wine)
+work in the background for the whole run, the load the issue-17 Procrustes goal is stated under
+(``--only procrustes --beside-evals 2``).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import re
@@ -38,7 +42,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -179,6 +183,35 @@ def demos() -> dict[str, Any]:
     return out
 
 
+# Seconds the background evaluations get to import and start their first scenes.
+LOAD_START_S = 15.0
+
+
+@contextlib.contextmanager
+def evaluations_beside(count: int) -> Iterator[None]:
+    """``count`` oracle evaluations running in the background for the whole block."""
+    with tempfile.TemporaryDirectory() as d:
+        logs = [Path(d) / f"load{i}.log" for i in range(count)]
+        procs = []
+        for i, log in enumerate(logs):
+            cmd = [sys.executable, "-m", "taxpolicy.cli", "eval", "--task", "stack_wine", "--oracle"]
+            cmd += ["--episodes", "1000000", "--seed", str(i * 1_000_000), "--out", str(Path(d) / f"load{i}")]
+            with log.open("w") as err:
+                procs.append(subprocess.Popen([*cmd, "--no-progress"], stdout=subprocess.DEVNULL, stderr=err))
+        try:
+            time.sleep(LOAD_START_S if count else 0.0)
+            for proc, log in zip(procs, logs, strict=True):
+                if proc.poll() is not None:
+                    tail = log.read_text()[-500:]
+                    raise SystemExit(f"a background evaluation stopped (exit {proc.returncode}): {tail}")
+            yield
+        finally:
+            for proc in procs:
+                proc.terminate()
+            for proc in procs:
+                proc.wait()
+
+
 def setup(python: Path) -> int:
     if not python.exists():
         subprocess.run([sys.executable, "-m", "venv", str(python.parents[1])], check=True)
@@ -194,7 +227,13 @@ def main() -> int:
     p.add_argument("--only", nargs="+", choices=SECTIONS, default=list(SECTIONS))
     p.add_argument("--repeats", type=int, default=5, help="timed repeats of the in-process figures")
     p.add_argument("--out", help="write the results as JSON here")
+    p.add_argument(
+        "--beside-evals", type=int, default=0, metavar="N",
+        help="run N oracle evaluations in the background meanwhile (a loaded machine)",
+    )
     args = p.parse_args()
+    if args.beside_evals < 0:
+        raise SystemExit("--beside-evals must be 0 or more")
     if args.setup:
         return setup(Path(args.peer_python))
     if not Path(args.peer_python).exists():
@@ -209,14 +248,16 @@ def main() -> int:
     results: dict[str, Any] = {
         "date": time.strftime("%Y-%m-%d %H:%M"),
         "cpus": os.cpu_count(),
-        "loadavg_at_start": os.getloadavg(),
+        "beside_evals": args.beside_evals,
     }
-    for name in args.only:
-        t0 = time.perf_counter()
-        results[name] = run[name]()
-        results[name]["section_wall_s"] = round(time.perf_counter() - t0, 1)
-        print(f"{name}: {json.dumps(results[name])}", flush=True)
-    results["loadavg_at_end"] = os.getloadavg()
+    with evaluations_beside(args.beside_evals):
+        results["loadavg_at_start"] = os.getloadavg()
+        for name in args.only:
+            t0 = time.perf_counter()
+            results[name] = run[name]()
+            results[name]["section_wall_s"] = round(time.perf_counter() - t0, 1)
+            print(f"{name}: {json.dumps(results[name])}", flush=True)
+        results["loadavg_at_end"] = os.getloadavg()
     if args.out:
         Path(args.out).write_text(json.dumps(results, indent=1))
     return 0

@@ -60,6 +60,8 @@ pub use keyframe::{detect_keyframes, KeyframeParams, KeyframeVariant};
 pub use neighbors::{knn, remove_outliers};
 pub use phase::{GoalSymmetry, PhaseSpec};
 pub use pointcloud::PointCloud;
-pub use procrustes::{procrustes, procrustes_batch, procrustes_batch_flat, two_way_procrustes};
+pub use procrustes::{
+    procrustes, procrustes_batch, procrustes_batch_flat, two_way_procrustes, Coordinate,
+};
 pub use sampling::{downsample, voxel_downsample, DownsampleParams};
 pub use se3::{cross_pose, Pose};

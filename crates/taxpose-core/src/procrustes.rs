@@ -2,14 +2,19 @@
 //! TAX-Pose, in f64, reflection-safe.
 //!
 //! The cross-covariance is accumulated in f64 in one pass of moments about the first point pair
-//! (accurate for clouds far from the origin, with a checked two-pass fallback) and decomposed
-//! with nalgebra's fixed-size 3x3 SVD.
+//! (accurate for clouds far from the origin, with a checked two-pass fallback; the loop is
+//! `moments`) and decomposed with nalgebra's fixed-size 3x3 SVD.
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 
 use crate::error::{CoreError, Result};
 use crate::se3::Pose;
+
+mod moments;
+
+use self::moments::raw_moments;
+pub use self::moments::Coordinate;
 
 /// A rotation is determined when the second singular value of the cross-covariance is at
 /// least this fraction of the first (collinear input has s2 = 0 up to rounding).
@@ -20,7 +25,7 @@ const RANK_TOLERANCE: f64 = 1e-10;
 /// `weights = None` means uniform. Errors on length mismatch, NaN/inf, negative weights, fewer
 /// than 3 points with positive weight, all-zero weights, or coincident/collinear points (the
 /// rotation would not be unique).
-pub fn procrustes<T: Copy + Into<f64>>(
+pub fn procrustes<T: Coordinate>(
     src: &[[T; 3]],
     dst: &[[T; 3]],
     weights: Option<&[T]>,
@@ -32,7 +37,7 @@ pub fn procrustes<T: Copy + Into<f64>>(
 
 /// [`procrustes`] over a batch of problems of possibly different sizes, in parallel. Each
 /// problem succeeds or fails on its own.
-pub fn procrustes_batch<T: Copy + Into<f64> + Sync>(
+pub fn procrustes_batch<T: Coordinate>(
     problems: &[(&[[T; 3]], &[[T; 3]], Option<&[T]>)],
 ) -> Vec<Result<Pose>> {
     problems
@@ -43,7 +48,7 @@ pub fn procrustes_batch<T: Copy + Into<f64> + Sync>(
 
 /// Batched [`procrustes`] over row-major `(B, N, 3)` buffers and optional `(B, N)` weights: the
 /// layout numpy and torch hand over, without building per-problem slices.
-pub fn procrustes_batch_flat<T: Copy + Into<f64> + Sync>(
+pub fn procrustes_batch_flat<T: Coordinate>(
     src: &[[T; 3]],
     dst: &[[T; 3]],
     weights: Option<&[T]>,
@@ -184,7 +189,7 @@ fn weighted_mean(p: &[Vector3<f64>], w: &[f64]) -> Vector3<f64> {
 /// One pass of raw moments taken about the first pair of points, which keeps the cancellation
 /// small for clouds far from the origin; any non-finite moment (bad input or overflow) falls back
 /// to the checked two-pass form, which also names the error.
-fn weighted_covariance<T: Copy + Into<f64>>(
+fn weighted_covariance<T: Coordinate>(
     src: &[[T; 3]],
     dst: &[[T; 3]],
     weights: Option<&[T]>,
@@ -197,13 +202,10 @@ fn weighted_covariance<T: Copy + Into<f64>>(
     let (Some(s0), Some(d0)) = (src.first().map(v), dst.first().map(v)) else {
         return two_pass_covariance(src, dst, weights);
     };
-    let m = moments(src, dst, weights, s0, d0);
-    let (ms, md) = (
-        Vector3::new(m.ms[0], m.ms[1], m.ms[2]),
-        Vector3::new(m.md[0], m.md[1], m.md[2]),
-    );
+    let m = raw_moments(src, dst, weights, s0, d0);
+    let (ms, md) = (Vector3::from(m.ms), Vector3::from(m.md));
     // Row r = src axis, column c = dst axis.
-    let msd = Matrix3::from_fn(|r, c| m.msd_columns[c][r]);
+    let msd = Matrix3::from_fn(|r, c| m.msd[r][c]);
     let finite = m.wsum.is_finite() && ms.iter().chain(&md).chain(&msd).all(|x| x.is_finite());
     if !finite || m.wmin < 0.0 || m.positive < 3 {
         return two_pass_covariance(src, dst, weights);
@@ -211,76 +213,6 @@ fn weighted_covariance<T: Copy + Into<f64>>(
     let (cs, cd) = (ms / m.wsum, md / m.wsum);
     let h = msd / m.wsum - cs * cd.transpose();
     Ok((h, Vector3::from(s0) + cs, Vector3::from(d0) + cd))
-}
-
-/// The sums of one pass over the point pairs, taken about `(s0, d0)`. The vectors have a fourth
-/// lane that repeats the third (so that no lane is special to the compiler); it is not read.
-struct RawMoments {
-    wsum: f64,
-    wmin: f64,
-    positive: usize,
-    ms: [f64; 4],
-    md: [f64; 4],
-    /// Column c: `sum w s d_c`.
-    msd_columns: [[f64; 4]; 3],
-}
-
-/// [`raw_moments`] with the weights given, or 1 for every point.
-fn moments<T: Copy + Into<f64>>(
-    src: &[[T; 3]],
-    dst: &[[T; 3]],
-    weights: Option<&[T]>,
-    s0: [f64; 3],
-    d0: [f64; 3],
-) -> RawMoments {
-    match weights {
-        Some(w) => raw_moments(src, dst, |i| w[i].into(), s0, d0),
-        None => raw_moments(src, dst, |_| 1.0, s0, d0),
-    }
-}
-
-/// The moment loop of [`weighted_covariance`] with the three axes of a point in the lanes of a
-/// vector (built for AVX2 too, chosen at run time). Each sum gets the same IEEE operations in the
-/// same order as one scalar loop over the points (no FMA), so every version gives the same bits.
-#[multiversion::multiversion(targets("x86_64+avx2"))]
-fn raw_moments<T: Copy + Into<f64>>(
-    src: &[[T; 3]],
-    dst: &[[T; 3]],
-    weight: impl Fn(usize) -> f64,
-    s0: [f64; 3],
-    d0: [f64; 3],
-) -> RawMoments {
-    let lanes = |v: [f64; 3]| [v[0], v[1], v[2], v[2]];
-    let (s_origin, d_origin) = (lanes(s0), lanes(d0));
-    let mut m = RawMoments {
-        wsum: 0.0,
-        wmin: f64::INFINITY,
-        positive: 0,
-        ms: [0.0; 4],
-        md: [0.0; 4],
-        msd_columns: [[0.0; 4]; 3],
-    };
-    for (i, (a, b)) in src.iter().zip(dst).enumerate() {
-        let wi = weight(i);
-        m.wsum += wi;
-        m.wmin = m.wmin.min(wi);
-        m.positive += usize::from(wi > 0.0);
-        let a4 = lanes([a[0].into(), a[1].into(), a[2].into()]);
-        let b4 = lanes([b[0].into(), b[1].into(), b[2].into()]);
-        let s: [f64; 4] = std::array::from_fn(|k| a4[k] - s_origin[k]);
-        let d: [f64; 4] = std::array::from_fn(|k| b4[k] - d_origin[k]);
-        let ws: [f64; 4] = std::array::from_fn(|k| wi * s[k]);
-        for k in 0..4 {
-            m.ms[k] += ws[k];
-            m.md[k] += wi * d[k];
-        }
-        for (c, column) in m.msd_columns.iter_mut().enumerate() {
-            for k in 0..4 {
-                column[k] += ws[k] * d[c];
-            }
-        }
-    }
-    m
 }
 
 /// The reference form of [`weighted_covariance`]: validates every input, then accumulates about
@@ -371,79 +303,4 @@ fn pose_from(r: Matrix3<f64>, t: &Vector3<f64>) -> Pose {
         Translation3::from(*t),
         UnitQuaternion::from_rotation_matrix(&rot),
     )
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use rand::{Rng, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
-
-    /// The moment loop as one scalar pass, sum by sum in point order: what `raw_moments` must
-    /// reproduce bit for bit.
-    fn scalar_moments<T: Copy + Into<f64>>(
-        src: &[[T; 3]],
-        dst: &[[T; 3]],
-        weights: Option<&[T]>,
-        s0: [f64; 3],
-        d0: [f64; 3],
-    ) -> (f64, f64, usize, [f64; 3], [f64; 3], [f64; 9]) {
-        let (mut wsum, mut wmin, mut positive) = (0.0, f64::INFINITY, 0usize);
-        let (mut ms, mut md, mut msd) = ([0.0f64; 3], [0.0f64; 3], [0.0f64; 9]);
-        for i in 0..src.len() {
-            let wi: f64 = weights.map_or(1.0, |w| w[i].into());
-            let s: [f64; 3] = std::array::from_fn(|k| src[i][k].into() - s0[k]);
-            let d: [f64; 3] = std::array::from_fn(|k| dst[i][k].into() - d0[k]);
-            wsum += wi;
-            wmin = wmin.min(wi);
-            positive += usize::from(wi > 0.0);
-            for r in 0..3 {
-                let ws = wi * s[r];
-                ms[r] += ws;
-                md[r] += wi * d[r];
-                for c in 0..3 {
-                    msd[3 * r + c] += ws * d[c];
-                }
-            }
-        }
-        (wsum, wmin, positive, ms, md, msd)
-    }
-
-    fn check<T: Copy + Into<f64>>(src: &[[T; 3]], dst: &[[T; 3]], weights: Option<&[T]>) {
-        let v = |p: &[T; 3]| [p[0].into(), p[1].into(), p[2].into()];
-        let (s0, d0) = (v(&src[0]), v(&dst[0]));
-        let m = moments(src, dst, weights, s0, d0);
-        let (wsum, wmin, positive, ms, md, msd) = scalar_moments(src, dst, weights, s0, d0);
-        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&[m.wsum, m.wmin]), bits(&[wsum, wmin]));
-        assert_eq!(m.positive, positive);
-        assert_eq!(bits(&m.ms[..3]), bits(&ms));
-        assert_eq!(bits(&m.md[..3]), bits(&md));
-        let columns: Vec<f64> = (0..9).map(|k| m.msd_columns[k % 3][k / 3]).collect();
-        assert_eq!(bits(&columns), bits(&msd));
-    }
-
-    #[test]
-    fn vector_moments_are_the_scalar_loop_bit_for_bit() {
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        for n in [1usize, 3, 5, 64, 513] {
-            for _ in 0..20 {
-                let far = rng.random_range(-50.0..50.0);
-                let mut point =
-                    || -> [f64; 3] { std::array::from_fn(|_| far + rng.random_range(-1.0..1.0)) };
-                let src: Vec<[f64; 3]> = (0..n).map(|_| point()).collect();
-                let dst: Vec<[f64; 3]> = (0..n).map(|_| point()).collect();
-                let w: Vec<f64> = (0..n)
-                    .map(|i| if i % 7 == 3 { 0.0 } else { rng.random() })
-                    .collect();
-                check(&src, &dst, Some(&w));
-                check(&src, &dst, None);
-                let f = |p: &Vec<[f64; 3]>| -> Vec<[f32; 3]> {
-                    p.iter().map(|q| q.map(|c| c as f32)).collect()
-                };
-                let wf: Vec<f32> = w.iter().map(|&x| x as f32).collect();
-                check(&f(&src), &f(&dst), Some(&wf));
-            }
-        }
-    }
 }
