@@ -5,6 +5,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use nalgebra::{Isometry3, Point3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use std::hint::black_box;
 use taxpose_core::{
     farthest_point_sample, knn, procrustes, procrustes_batch_flat, remove_outliers,
@@ -89,6 +90,19 @@ fn procrustes_problems(batch: usize, n: usize) -> (Vec<[f32; 3]>, Vec<[f32; 3]>,
     (src, dst, w)
 }
 
+/// The sum of `values` with sixteen independent partial sums, so that it runs at the speed the
+/// values arrive.
+fn read_sum(values: &[f64]) -> f64 {
+    let mut acc = [0.0; 16];
+    let (chunks, rest) = values.as_chunks::<16>();
+    for chunk in chunks {
+        for (a, v) in acc.iter_mut().zip(chunk) {
+            *a += v;
+        }
+    }
+    acc.iter().sum::<f64>() + rest.iter().sum::<f64>()
+}
+
 fn bench_procrustes(c: &mut Criterion) {
     let mut g = c.benchmark_group("procrustes");
     let (src, dst, w) = procrustes_problems(1, 512);
@@ -100,6 +114,31 @@ fn bench_procrustes(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("batch_10000x512", |b| {
         b.iter(|| procrustes_batch_flat(black_box(&src), black_box(&dst), Some(&w), 512).unwrap())
+    });
+    // The layout pytax hands over (f64), and what reading those inputs once costs: the floor a
+    // batch that streams from memory cannot go below.
+    let wide = |p: &[[f32; 3]]| -> Vec<[f64; 3]> { p.iter().map(|q| q.map(f64::from)).collect() };
+    let (src, dst, w): (_, _, Vec<f64>) = (
+        wide(&src),
+        wide(&dst),
+        w.iter().map(|&x| x.into()).collect(),
+    );
+    g.bench_function("batch_10000x512_f64", |b| {
+        b.iter(|| procrustes_batch_flat(black_box(&src), black_box(&dst), Some(&w), 512).unwrap())
+    });
+    g.bench_function("read_inputs_10000x512_f64", |b| {
+        b.iter(|| {
+            let (s, d) = (src.as_flattened(), dst.as_flattened());
+            let sums: Vec<f64> = (0..10_000)
+                .into_par_iter()
+                .map(|k| {
+                    read_sum(&s[1536 * k..1536 * (k + 1)])
+                        + read_sum(&d[1536 * k..1536 * (k + 1)])
+                        + read_sum(&w[512 * k..512 * (k + 1)])
+                })
+                .collect();
+            black_box(sums)
+        })
     });
     g.finish();
 }
