@@ -188,23 +188,26 @@ LOAD_START_S = 15.0
 
 
 @contextlib.contextmanager
-def evaluations_beside(count: int) -> Iterator[None]:
-    """``count`` oracle evaluations running in the background for the whole block."""
+def evaluations_beside(
+    count: int, task: str = "stack_wine", start_s: float = LOAD_START_S
+) -> Iterator[list[subprocess.Popen[bytes]]]:
+    """``count`` oracle evaluations of ``task`` running in the background for the whole block,
+    given ``start_s`` seconds to start first; one that has stopped by then is an error."""
     with tempfile.TemporaryDirectory() as d:
         logs = [Path(d) / f"load{i}.log" for i in range(count)]
-        procs = []
+        procs: list[subprocess.Popen[bytes]] = []
         for i, log in enumerate(logs):
-            cmd = [sys.executable, "-m", "taxpolicy.cli", "eval", "--task", "stack_wine", "--oracle"]
+            cmd = [sys.executable, "-m", "taxpolicy.cli", "eval", "--task", task, "--oracle"]
             cmd += ["--episodes", "1000000", "--seed", str(i * 1_000_000), "--out", str(Path(d) / f"load{i}")]
             with log.open("w") as err:
                 procs.append(subprocess.Popen([*cmd, "--no-progress"], stdout=subprocess.DEVNULL, stderr=err))
         try:
-            time.sleep(LOAD_START_S if count else 0.0)
+            time.sleep(start_s if count else 0.0)
             for proc, log in zip(procs, logs, strict=True):
                 if proc.poll() is not None:
                     tail = log.read_text()[-500:]
                     raise SystemExit(f"a background evaluation stopped (exit {proc.returncode}): {tail}")
-            yield
+            yield procs
         finally:
             for proc in procs:
                 proc.terminate()
