@@ -164,11 +164,8 @@ pub(super) fn raw_moments<T: Coordinate>(
 ) -> RawMoments {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the CPU has AVX, the one feature these functions are built for.
-        return match T::problem(src, dst, weights) {
-            Problem::F32(s, d, w) => unsafe { avx::raw_moments_f32(s, d, w, s0, d0) },
-            Problem::F64(s, d, w) => unsafe { avx::raw_moments_f64(s, d, w, s0, d0) },
-        };
+        // SAFETY: the CPU has AVX, the one feature the function is built for.
+        return unsafe { avx::raw_moments(T::problem(src, dst, weights), s0, d0) };
     }
     portable(src, dst, weights, s0, d0)
 }
@@ -206,7 +203,7 @@ pub(super) fn portable<T: Coordinate>(
 mod avx {
     use std::arch::x86_64::*;
 
-    use super::{Coordinate, LaneSums, Lanes, RawMoments, LANES};
+    use super::{Coordinate, LaneSums, Lanes, Problem, RawMoments, LANES};
 
     #[target_feature(enable = "avx")]
     fn load2(p: &[f64; 2]) -> __m128d {
@@ -271,26 +268,13 @@ mod avx {
         )
     }
 
+    /// [`super::raw_moments`] of `problem`, whichever its coordinate type.
     #[target_feature(enable = "avx")]
-    pub(super) fn raw_moments_f64(
-        src: &[[f64; 3]],
-        dst: &[[f64; 3]],
-        weights: Option<&[f64]>,
-        s0: [f64; 3],
-        d0: [f64; 3],
-    ) -> RawMoments {
-        lanes(src, dst, weights, s0, d0, |b| axes_f64(b), |w| load4(w))
-    }
-
-    #[target_feature(enable = "avx")]
-    pub(super) fn raw_moments_f32(
-        src: &[[f32; 3]],
-        dst: &[[f32; 3]],
-        weights: Option<&[f32]>,
-        s0: [f64; 3],
-        d0: [f64; 3],
-    ) -> RawMoments {
-        lanes(src, dst, weights, s0, d0, |b| axes_f32(b), |w| load4_f32(w))
+    pub(super) fn raw_moments(problem: Problem<'_>, s0: [f64; 3], d0: [f64; 3]) -> RawMoments {
+        match problem {
+            Problem::F32(s, d, w) => lanes(s, d, w, s0, d0, |b| axes_f32(b), |w| load4_f32(w)),
+            Problem::F64(s, d, w) => lanes(s, d, w, s0, d0, |b| axes_f64(b), |w| load4(w)),
+        }
     }
 
     /// [`super::portable`] with the lanes in vector registers; `axes` and `weights4` load a block.
