@@ -50,6 +50,13 @@ def test_procrustes_batch_matches_single():
     np.testing.assert_allclose(f32, out, atol=1e-5)
     with pytest.raises(ValueError, match="weights must have shape"):
         pytax.procrustes_batch(src, dst, w[:, :5])
+    # All-float32 inputs are read as they are, and give the poses of the same values in float64.
+    s32, d32, w32 = (a.astype(np.float32) for a in (src, dst, w))
+    wide = [a.astype(np.float64) for a in (s32, d32, w32)]
+    np.testing.assert_array_equal(pytax.procrustes_batch(s32, d32, w32), pytax.procrustes_batch(*wide))
+    np.testing.assert_array_equal(pytax.procrustes_batch(s32, d32), pytax.procrustes_batch(*wide[:2]))
+    with pytest.raises(ValueError, match="argument 'weights'"):
+        pytax.procrustes_batch(s32, d32, "heavy")
 
 
 @pytest.mark.parametrize(

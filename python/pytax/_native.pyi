@@ -33,7 +33,8 @@ def procrustes(
 def procrustes_batch(
     src: npt.ArrayLike, dst: npt.ArrayLike, weights: npt.ArrayLike | None = None
 ) -> npt.NDArray[np.float64]:
-    """(B, N, 3) inputs, optional (B, N) weights -> (B, 4, 4)."""
+    """(B, N, 3) inputs, optional (B, N) weights -> (B, 4, 4). All-float32 inputs are read in place
+    (no float64 copy), with the same poses."""
 
 def two_way_procrustes(
     action: npt.ArrayLike,

@@ -1,9 +1,9 @@
 //! Bindings of taxpose-core's geometry: Procrustes, sampling, neighbourhoods, keyframes.
 
-use numpy::ndarray::{Array2, Array3};
+use numpy::ndarray::{Array2, Array3, ArrayView2, ArrayView3};
 use numpy::{
     AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2,
-    PyArrayLike3,
+    PyArrayLike3, PyReadonlyArray2, PyReadonlyArray3,
 };
 use pyo3::prelude::*;
 use taxpose_core::{self as core, KeyframeParams, KeyframeVariant};
@@ -36,64 +36,103 @@ pub fn procrustes<'py>(
 
 /// Batched procrustes over (B, N, 3) inputs and optional (B, N) weights -> (B, 4, 4).
 ///
-/// Runs in parallel without the GIL. Raises ValueError naming the first problem that failed.
+/// Runs in parallel without the GIL. float32 inputs (all of them float32) are read as they are,
+/// anything else as float64; the poses are the same either way (float32 values are exact in
+/// float64). Raises ValueError naming the first problem that failed.
 #[pyfunction]
 #[pyo3(signature = (src, dst, weights=None))]
 pub fn procrustes_batch<'py>(
     py: Python<'py>,
-    src: PyArrayLike3<'py, f64, AllowTypeChange>,
-    dst: PyArrayLike3<'py, f64, AllowTypeChange>,
-    weights: Option<PyArrayLike2<'py, f64, AllowTypeChange>>,
+    src: Bound<'py, PyAny>,
+    dst: Bound<'py, PyAny>,
+    weights: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyArray3<f64>>> {
     guard(|| {
-        let (s, d) = (src.as_array(), dst.as_array());
-        if s.shape() != d.shape() || s.shape()[2] != 3 {
-            return Err(value_err(format!(
-                "src and dst must both have shape (B, N, 3), got {:?} and {:?}",
-                s.shape(),
-                d.shape()
-            )));
-        }
-        let (b, n) = (s.shape()[0], s.shape()[1]);
-        if b == 0 {
-            return Ok(Array3::<f64>::zeros((0, 4, 4)).into_pyarray(py));
-        }
-        // C-contiguous input (the usual case) is read in place; anything else is copied once.
-        let (s, d) = (s.as_standard_layout(), d.as_standard_layout());
-        let w_view = weights.as_ref().map(|w| w.as_array());
-        let w = w_view.as_ref().map(|w| w.as_standard_layout());
-        if let Some(w) = &w {
-            if w.shape() != [b, n] {
-                return Err(value_err(format!(
-                    "weights must have shape ({b}, {n}), got {:?}",
-                    w.shape()
-                )));
-            }
-        }
-        let (fs, fd) = (
-            s.as_slice().map(as_points).unwrap_or_default(),
-            d.as_slice().map(as_points).unwrap_or_default(),
+        let f32_inputs = (
+            src.extract::<PyReadonlyArray3<f32>>(),
+            dst.extract::<PyReadonlyArray3<f32>>(),
+            weights
+                .as_ref()
+                .map(|w| w.extract::<PyReadonlyArray2<f32>>())
+                .transpose(),
         );
-        let fw = w.as_ref().and_then(|w| w.as_slice());
-        let results = py
-            .detach(|| core::procrustes_batch_flat(fs, fd, fw, n))
-            .map_err(core_err)?;
-        let mut out = Array3::<f64>::zeros((b, 4, 4));
-        for (i, r) in results.into_iter().enumerate() {
-            let m = r
-                .map_err(|e| value_err(format!("problem {i}: {e}")))?
-                .to_homogeneous();
-            for r in 0..4 {
-                for c in 0..4 {
-                    out[(i, r, c)] = m[(r, c)];
-                }
-            }
+        if let (Ok(s), Ok(d), Ok(w)) = f32_inputs {
+            let w = w.as_ref().map(|w| w.as_array());
+            return batch_poses(py, s.as_array(), d.as_array(), w);
         }
-        Ok(out.into_pyarray(py))
+        // The error pyo3 raises for a bad argument, with the argument named as it would be.
+        let arg = |name: &str, e: PyErr| {
+            PyErr::from_type(
+                e.get_type(py),
+                format!("argument '{name}': {}", e.value(py)),
+            )
+        };
+        let s: PyArrayLike3<f64, AllowTypeChange> = src.extract().map_err(|e| arg("src", e))?;
+        let d: PyArrayLike3<f64, AllowTypeChange> = dst.extract().map_err(|e| arg("dst", e))?;
+        let w: Option<PyArrayLike2<f64, AllowTypeChange>> = weights
+            .map(|w| w.extract().map_err(|e| arg("weights", e)))
+            .transpose()?;
+        batch_poses(
+            py,
+            s.as_array(),
+            d.as_array(),
+            w.as_ref().map(|w| w.as_array()),
+        )
     })
 }
 
-fn as_points(a: &[f64]) -> &[[f64; 3]] {
+/// [`procrustes_batch`] on arrays of one coordinate type.
+fn batch_poses<'py, T: core::Coordinate + numpy::Element>(
+    py: Python<'py>,
+    s: ArrayView3<'_, T>,
+    d: ArrayView3<'_, T>,
+    w: Option<ArrayView2<'_, T>>,
+) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    if s.shape() != d.shape() || s.shape()[2] != 3 {
+        return Err(value_err(format!(
+            "src and dst must both have shape (B, N, 3), got {:?} and {:?}",
+            s.shape(),
+            d.shape()
+        )));
+    }
+    let (b, n) = (s.shape()[0], s.shape()[1]);
+    if b == 0 {
+        return Ok(Array3::<f64>::zeros((0, 4, 4)).into_pyarray(py));
+    }
+    if let Some(w) = &w {
+        if w.shape() != [b, n] {
+            return Err(value_err(format!(
+                "weights must have shape ({b}, {n}), got {:?}",
+                w.shape()
+            )));
+        }
+    }
+    // C-contiguous input (the usual case) is read in place; anything else is copied once.
+    let (s, d) = (s.as_standard_layout(), d.as_standard_layout());
+    let w = w.as_ref().map(|w| w.as_standard_layout());
+    let (fs, fd) = (
+        s.as_slice().map(as_points).unwrap_or_default(),
+        d.as_slice().map(as_points).unwrap_or_default(),
+    );
+    let fw = w.as_ref().and_then(|w| w.as_slice());
+    let results = py
+        .detach(|| core::procrustes_batch_flat(fs, fd, fw, n))
+        .map_err(core_err)?;
+    let mut out = Array3::<f64>::zeros((b, 4, 4));
+    for (i, r) in results.into_iter().enumerate() {
+        let m = r
+            .map_err(|e| value_err(format!("problem {i}: {e}")))?
+            .to_homogeneous();
+        for r in 0..4 {
+            for c in 0..4 {
+                out[(i, r, c)] = m[(r, c)];
+            }
+        }
+    }
+    Ok(out.into_pyarray(py))
+}
+
+fn as_points<T>(a: &[T]) -> &[[T; 3]] {
     a.as_chunks::<3>().0
 }
 
