@@ -122,7 +122,14 @@ impl LaneSums {
     }
 
     /// The lanes added up, then the points past the last whole block one by one.
-    fn finish(&self, tail: impl Iterator<Item = ([f64; 3], [f64; 3], f64)>) -> RawMoments {
+    fn finish<T: Coordinate>(
+        &self,
+        src: &[[T; 3]],
+        dst: &[[T; 3]],
+        weights: Option<&[T]>,
+        s0: [f64; 3],
+        d0: [f64; 3],
+    ) -> RawMoments {
         let sum = |l: &Lanes| (l[0] + l[1]) + (l[2] + l[3]);
         let mut m = RawMoments {
             wsum: sum(&self.w),
@@ -136,7 +143,11 @@ impl LaneSums {
             md: std::array::from_fn(|r| sum(&self.d[r])),
             msd: std::array::from_fn(|r| std::array::from_fn(|c| sum(&self.sd[r][c]))),
         };
-        for (s, d, w) in tail {
+        let about =
+            |p: &[T; 3], o: &[f64; 3]| -> [f64; 3] { std::array::from_fn(|a| p[a].into() - o[a]) };
+        for i in LANES * (src.len() / LANES)..src.len() {
+            let (s, d) = (about(&src[i], &s0), about(&dst[i], &d0));
+            let w: f64 = weights.map_or(1.0, |w| w[i].into());
             m.wsum += w;
             m.wmin = lesser(m.wmin, w);
             m.positive += usize::from(w > 0.0);
@@ -189,14 +200,7 @@ pub(super) fn portable<T: Coordinate>(
         let w: Lanes = std::array::from_fn(|k| weight(LANES * b + k));
         sums.add(&s, &d, &w);
     }
-    let start = LANES * src_blocks.len();
-    sums.finish((start..src.len()).map(|i| {
-        (
-            std::array::from_fn(|a| about(&src[i], &s0, a)),
-            std::array::from_fn(|a| about(&dst[i], &d0, a)),
-            weight(i),
-        )
-    }))
+    sums.finish(src, dst, weights, s0, d0)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -324,16 +328,7 @@ mod avx {
             d: md.map(|v| store(v)),
             sd: msd.map(|row| row.map(|v| store(v))),
         };
-        let about =
-            |p: &[T; 3], o: &[f64; 3]| -> [f64; 3] { std::array::from_fn(|a| p[a].into() - o[a]) };
-        let start = LANES * src_blocks.len();
-        sums.finish((start..src.len()).map(|i| {
-            (
-                about(&src[i], &s0),
-                about(&dst[i], &d0),
-                weights.map_or(1.0, |w| w[i].into()),
-            )
-        }))
+        sums.finish(src, dst, weights, s0, d0)
     }
 }
 
