@@ -236,7 +236,10 @@ impl Sim {
             return Some((RigidBodyHandle(self.robot.fingers[i].0), local));
         }
         let col = self.physics.colliders.get(c)?;
-        Some((col.parent()?, col.position_wrt_parent().copied()?))
+        Some((
+            col.parent()?,
+            col.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY),
+        ))
     }
 
     /// A welded finger body's pose in the world (its disabled body is not moved while welded).
