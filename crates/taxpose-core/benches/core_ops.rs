@@ -129,13 +129,13 @@ fn bench_procrustes(c: &mut Criterion) {
     g.bench_function("read_inputs_10000x512_f64", |b| {
         b.iter(|| {
             let (s, d) = (src.as_flattened(), dst.as_flattened());
-            let sums: Vec<f64> = (0..10_000)
+            let sums: Vec<f64> = (
+                s.par_chunks(3 * 512),
+                d.par_chunks(3 * 512),
+                w.par_chunks(512),
+            )
                 .into_par_iter()
-                .map(|k| {
-                    read_sum(&s[1536 * k..1536 * (k + 1)])
-                        + read_sum(&d[1536 * k..1536 * (k + 1)])
-                        + read_sum(&w[512 * k..512 * (k + 1)])
-                })
+                .map(|(s, d, w)| read_sum(s) + read_sum(d) + read_sum(w))
                 .collect();
             black_box(sums)
         })
