@@ -1,12 +1,13 @@
 """One TAX-Pose prediction at batch 1: its latency and where torch spends it.
 
 Usage: python training/benchmarks/inference_profile.py [--task pick_and_lift] [--config cpu]
-[--no-rgb] [--threads 1] [--malloc retain] [--repeats 100] [--seed 0]. The observation is the first one
-a rollout asks the model about (scene seed 1,000,000); the weights are untrained, which costs the same
-as trained. Prints the median latency of ``ModelPredictor`` (extraction of the clouds excluded, their
-preparation included) and of the model alone (the clouds' kNN graphs and the forward pass), each with
-the model traced (the default) and eager, the two alternated, the page faults per prediction, and
-torch's operator table over ten traced predictions. ``--malloc default`` leaves glibc's thresholds as
+[--emb-dims D] [--heads H] [--ff-dims F] [--no-rgb] [--threads 1] [--malloc retain] [--repeats 100]
+[--seed 0]. The observation is the first one a rollout asks the model about (scene seed 1,000,000);
+the weights are untrained, which costs the same as trained; the widths default to the preset's.
+Prints the median latency of ``ModelPredictor`` (extraction of the clouds excluded, their preparation
+included) and of the model alone (the clouds' kNN graphs and the forward pass), each with the model
+traced (the default) and eager, the two alternated, the page faults per prediction, and torch's
+operator table over ten traced predictions. ``--malloc default`` leaves glibc's thresholds as
 they are instead of ``taxpolicy.runtime.retain_freed_memory`` (what the predicting ``taxpolicy``
 commands set).
 """
@@ -23,7 +24,7 @@ from typing import Any
 import torch
 from torch.profiler import ProfilerActivity, profile
 
-from taxpolicy.config import get_config
+from taxpolicy.config import add_model_size_arguments, get_config, with_model_sizes
 from taxpolicy.model import build_model
 from taxpolicy.policy import ModelPredictor, PolicyConfig, TaxPolicy, make_env
 from taxpolicy.runtime import retain_freed_memory
@@ -61,6 +62,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--task", default="pick_and_lift")
     p.add_argument("--config", default="cpu")
+    add_model_size_arguments(p)
     p.add_argument("--rgb", action=argparse.BooleanOptionalAction, default=True, help="RGB fusion (ours)")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--malloc", choices=("retain", "default"), default="retain")
@@ -72,7 +74,7 @@ def main() -> None:
         print("this C library has no mallopt: its defaults stay")
     policy_cfg = PolicyConfig(image_size=128, max_attempts=1)
     env = make_env(args.task, policy_cfg)
-    cfg = get_config(args.config)
+    cfg = with_model_sizes(get_config(args.config), args.emb_dims, args.heads, args.ff_dims)
     cfg.model.n_phases = len(env.phases)
     cfg.model.use_rgb = args.rgb
     torch.manual_seed(args.seed)
@@ -107,7 +109,8 @@ def main() -> None:
     faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults) / 10
     medians = ", ".join(f"{statistics.median(v):.1f} ms {k}" for k, v in times.items())
     print(
-        f"{args.task}, {cfg.name} config ({cfg.model.n_points} points, rgb={cfg.model.use_rgb}), "
+        f"{args.task}, {cfg.name} config ({cfg.model.n_points} points, emb {cfg.model.emb_dims}, "
+        f"{cfg.model.n_heads} heads, FFN {cfg.model.ff_dims}, rgb={cfg.model.use_rgb}), "
         f"{args.threads} thread(s), malloc {args.malloc}, median over {len(times['traced'])} each: "
         f"{medians}; {faults:.0f} page faults per traced prediction"
     )

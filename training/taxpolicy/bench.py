@@ -38,7 +38,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from taxpolicy.config import Config, get_config
+from taxpolicy.config import Config, add_model_size_arguments, get_config, with_model_sizes
 from taxpolicy.evaluate import DEMO_SEED_END, evaluate_checkpoint, format_summary, write_json
 from taxpolicy.policy import PolicyConfig
 from taxpolicy.progress import Progress
@@ -397,6 +397,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--steps", type=int, default=None, help="training steps (default: the preset's)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--image-size", type=int, default=128)
+    add_model_size_arguments(p)
     p.add_argument("--jobs", type=int, default=1, help="processes for demos and evaluation (0: all cores)")
     p.add_argument("--out", default="bench_results", help="results folder (resumed when it exists)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
@@ -425,7 +426,7 @@ def _cmd(args: argparse.Namespace) -> int:
         args.variants,
         args.demos,
         args.episodes,
-        args.config,
+        with_model_sizes(get_config(args.config), args.emb_dims, args.heads, args.ff_dims),
         args.steps,
         args.seed,
         args.image_size,

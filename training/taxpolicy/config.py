@@ -28,6 +28,7 @@ that checkpoints whose saved config lacks them rebuild the model they were train
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
 from dataclasses import dataclass, field
@@ -145,6 +146,8 @@ class Config:
         for name, value, allowed in choices:
             if value not in allowed:
                 raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
+        if min(m.emb_dims, m.n_heads, m.ff_dims) < 1:
+            raise ValueError("model.emb_dims, model.n_heads and model.ff_dims must be positive")
         if m.emb_dims % m.n_heads:
             raise ValueError("model.emb_dims must be divisible by model.n_heads")
         if m.n_phases < 1 or m.k < 1 or m.n_points < 1:
@@ -264,3 +267,29 @@ def get_config(name: str) -> Config:
         return PRESETS[name]()
     except KeyError:
         raise ValueError(f"unknown config {name!r}; choose from {sorted(PRESETS)}") from None
+
+
+def add_model_size_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--emb-dims``, ``--heads`` and ``--ff-dims``: the model's widths over the preset's, for the
+    ``train`` and ``bench`` commands (``with_model_sizes`` applies them)."""
+    parser.add_argument("--emb-dims", type=int, default=None, help="embedding width (default: the preset's)")
+    parser.add_argument(
+        "--heads",
+        type=int,
+        default=None,
+        help="attention heads; must divide --emb-dims (default: the preset's)",
+    )
+    parser.add_argument(
+        "--ff-dims", type=int, default=None, help="transformer feed-forward width (default: the preset's)"
+    )
+
+
+def with_model_sizes(
+    config: Config, emb_dims: int | None = None, heads: int | None = None, ff_dims: int | None = None
+) -> Config:
+    """``config`` with the widths that are given replaced, validated (ValueError on a bad size)."""
+    sizes = {"emb_dims": emb_dims, "n_heads": heads, "ff_dims": ff_dims}
+    for name, value in sizes.items():
+        if value is not None:
+            setattr(config.model, name, value)
+    return config.validate()

@@ -33,7 +33,7 @@ import torch.distributed as dist
 from torch import nn
 
 from taxpolicy.checkpoint import CHECKPOINT_NAME, resume_checkpoint, save_checkpoint
-from taxpolicy.config import AUGMENTATIONS, Config, get_config
+from taxpolicy.config import AUGMENTATIONS, Config, add_model_size_arguments, get_config, with_model_sizes
 from taxpolicy.data import (
     KeyframeDataset,
     load_demos,
@@ -421,6 +421,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="down-sample each scene label to its own share of points (default: the preset's; cpu on)",
     )
+    add_model_size_arguments(p)
     p.add_argument("--cache-dir", default=None, help="sample cache (default DEMOS/.cache)")
     p.add_argument("--resume", action="store_true", help="continue from RUN_DIR/checkpoint.pt")
     p.add_argument("--distributed", action="store_true", help="DDP under torchrun (gloo on CPU, nccl on GPU)")
@@ -454,6 +455,7 @@ def _cmd(args: argparse.Namespace) -> int:
         config.model.use_rgb = True
     if args.label_budget is not None:
         config.model.label_budget = config.data.label_budget = args.label_budget
+    with_model_sizes(config, args.emb_dims, args.heads, args.ff_dims)
     if args.device.startswith("cuda") and not torch.cuda.is_available():
         raise RuntimeError("--device cuda requested but CUDA is not available")
     arrays, hit = load_demos(args.demos, config.data, args.cache_dir)
