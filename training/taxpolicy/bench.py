@@ -207,6 +207,11 @@ def run_bench(
     work = {"demos": 0, "train": 0, "eval": 0}
     results: dict[str, Any] = {
         "config": cfg.name,
+        "widths": {
+            "emb_dims": cfg.model.emb_dims,
+            "n_heads": cfg.model.n_heads,
+            "ff_dims": cfg.model.ff_dims,
+        },
         "steps": steps or cfg.train.steps,
         "demos": demos,
         "episodes": episodes,
@@ -309,8 +314,10 @@ def markdown_tables(results: dict[str, Any]) -> str:
     head = "| Method | Overall (mean) | " + " | ".join(_short(t) for t in TASK_ORDER) + " |"
     sep = "|" + "---|" * (len(TASK_ORDER) + 2)
     ran = {v for t in results["tasks"].values() for v in t}
+    w = results.get("widths")  # absent from results written before the width options
+    widths = f"emb {w['emb_dims']}, {w['n_heads']} heads, FFN {w['ff_dims']}, " if w else ""
     lines = [
-        f"# Results ({results['config']} config, {results.get('steps', '?')} training steps, "
+        f"# Results ({results['config']} config, {widths}{results.get('steps', '?')} training steps, "
         f"{results['demos']} demos, {results['episodes']} episodes)",
         "",
         "Rows marked *published* are the numbers reported in the TAX-Policy paper (RLBench on CoppeliaSim,",

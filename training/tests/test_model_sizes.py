@@ -45,3 +45,14 @@ def test_train_refuses_heads_that_do_not_divide_the_width(tmp_path, capsys):
     assert main([*argv, "--emb-dims", "100", "--heads", "3"]) == 2
     assert "divisible by model.n_heads" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
+
+
+def test_the_bench_tables_name_the_widths(tmp_path):
+    cfg = with_model_sizes(get_config("cpu"), emb_dims=96, heads=2, ff_dims=192)
+    res = taxpolicy.bench.run_bench(
+        tmp_path, ["reach_target"], ["wrist"], config=cfg, report_only=True, log=str
+    )
+    assert res["widths"] == {"emb_dims": 96, "n_heads": 2, "ff_dims": 192}
+    assert "(cpu config, emb 96, 2 heads, FFN 192, 1500 training steps" in taxpolicy.bench.markdown_tables(
+        res
+    )
