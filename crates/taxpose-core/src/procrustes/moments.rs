@@ -25,30 +25,27 @@ pub enum Problem<'a> {
     F64(&'a [[f64; 3]], &'a [[f64; 3]], Option<&'a [f64]>),
 }
 
-impl Coordinate for f32 {
-    fn problem<'a>(
-        src: &'a [[f32; 3]],
-        dst: &'a [[f32; 3]],
-        weights: Option<&'a [f32]>,
-    ) -> Problem<'a> {
-        Problem::F32(src, dst, weights)
-    }
+/// `Coordinate` for a float type whose problems are the `Problem` variant named.
+macro_rules! coordinate {
+    ($t:ty, $variant:ident) => {
+        impl Coordinate for $t {
+            fn problem<'a>(
+                src: &'a [[$t; 3]],
+                dst: &'a [[$t; 3]],
+                weights: Option<&'a [$t]>,
+            ) -> Problem<'a> {
+                Problem::$variant(src, dst, weights)
+            }
+        }
+        impl sealed::Sealed for $t {}
+    };
 }
 
-impl Coordinate for f64 {
-    fn problem<'a>(
-        src: &'a [[f64; 3]],
-        dst: &'a [[f64; 3]],
-        weights: Option<&'a [f64]>,
-    ) -> Problem<'a> {
-        Problem::F64(src, dst, weights)
-    }
-}
+coordinate!(f32, F32);
+coordinate!(f64, F64);
 
 mod sealed {
     pub trait Sealed {}
-    impl Sealed for f32 {}
-    impl Sealed for f64 {}
 }
 
 /// The sums of one pass over the point pairs, taken about `(s0, d0)`.
