@@ -6,7 +6,7 @@
 //!   cropping, concatenation.
 //! * [`sampling`]: seeded farthest point sampling and voxel down-sampling (indices).
 //! * [`neighbors`]: radius outlier removal and the static kNN graph (kiddo k-d tree).
-//! * [`procrustes`]: weighted, reflection-safe Kabsch in f64, batched, and TAX-Pose's two-way solve.
+//! * [`procrustes`](mod@procrustes): weighted, reflection-safe Kabsch in f64, batched, and TAX-Pose's two-way solve.
 //! * [`se3`]: pose conversions, composition, errors and the cross-pose `T* = T_{h+1} T_h^-1`.
 //! * [`keyframe`]: RLBench keypoint discovery (and the authors' pregrasp variant).
 //! * [`phase`], [`episode`], [`dataset`]: task phases, recorded episodes and per-phase samples.
