@@ -2,12 +2,14 @@
 
 Usage: python docs/results/ten_tasks_small/compare.py (from the repository root). Prints the
 tables of README.md: the put_knife gripper-only check against ``../finger_weld_check/``'s model,
-and the smaller model at 1500 and 2100 steps against the preset's widths on the same code,
-demos and scenes (``base_same_code/``).
+the smaller model at 1500 and 2100 steps against the preset's widths on the same code,
+demos and scenes (``base_same_code/``), and the two widths over three seeds (seed 0 from those
+folders, seeds 1000 and 2000 from ``seeds/``).
 """
 
 import importlib.util
 import math
+import statistics
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -21,12 +23,23 @@ _spec.loader.exec_module(_ff)
 records, row = _ff.records, _ff.row
 
 
-def mcnemar(new: dict[int, dict], old: dict[int, dict]) -> float:
-    """Two-sided exact p of the scenes won against those lost (the binomial test on the discordant)."""
+def won_lost(new: dict[int, dict], old: dict[int, dict]) -> tuple[int, int]:
     won = sum(new[s]["success"] and not old[s]["success"] for s in new)
-    lost = sum(old[s]["success"] and not new[s]["success"] for s in new)
+    return won, sum(old[s]["success"] and not new[s]["success"] for s in new)
+
+
+def exact_p(won: int, lost: int) -> float:
+    """Two-sided exact p of the scenes won against those lost (the binomial test on the discordant)."""
     n, k = won + lost, min(won, lost)
     return min(1.0, 2 * sum(math.comb(n, i) for i in range(k + 1)) / 2**n) if n else 1.0
+
+
+def shown(p: float) -> str:
+    return f"{p:.3f}" if p >= 0.001 else f"{p:.1e}"
+
+
+def mcnemar(new: dict[int, dict], old: dict[int, dict]) -> float:
+    return exact_p(*won_lost(new, old))
 
 
 def compared(label: str, task: str, new_path: Path, old_path: Path) -> str:
@@ -57,5 +70,41 @@ def main() -> None:
             print(compared("2100 steps", task, longer, f))
 
 
+def seed_paths(seed: int, task: str) -> tuple[Path, Path]:
+    """(96 / 2 / 192, 128 / 4 / 256) records of one training seed."""
+    if seed == 0:
+        return HERE / task / "wrist.json", HERE / "base_same_code" / task / "wrist.json"
+    d = HERE / "seeds" / f"seed_{seed}"
+    return d / "96_2_192" / task / "wrist.json", d / "128_4_256" / task / "wrist.json"
+
+
+def seeds_table() -> None:
+    """Per seed: each width's successes, the scenes won and lost, p; then the seeds together:
+    the discordant scenes pooled, and the mean and spread of the per-seed differences."""
+    print("| task | seed | 128 / 4 / 256 | 96 / 2 / 192 | difference | won | lost | p |")
+    print("|---|---|---|---|---|---|---|---|")
+    for task in ("put_knife_on_chopping_board", "take_money_out_safe"):
+        diffs, total_won, total_lost, seeds = [], 0, 0, []
+        for seed in (0, 1000, 2000):
+            small_path, base_path = seed_paths(seed, task)
+            if not (small_path.exists() and base_path.exists()):
+                continue
+            small, base = records(small_path), records(base_path)
+            n_small = sum(r["success"] for r in small.values())
+            n_base = sum(r["success"] for r in base.values())
+            won, lost = won_lost(small, base)
+            diffs.append(n_small - n_base)
+            total_won, total_lost = total_won + won, total_lost + lost
+            seeds.append(seed)
+            counts = f"{n_base} | {n_small} | {n_small - n_base:+d} | {won} | {lost}"
+            print(f"| {task} | {seed} | {counts} | {shown(exact_p(won, lost))} |")
+        if len(diffs) > 1:
+            spread = f"{statistics.mean(diffs):+.1f} (sd {statistics.stdev(diffs):.1f})"
+            pooled = f"{total_won} | {total_lost} | {shown(exact_p(total_won, total_lost))}"
+            print(f"| {task} | {len(seeds)} seeds | | | {spread} | {pooled} |")
+
+
 if __name__ == "__main__":
     main()
+    print()
+    seeds_table()
