@@ -124,4 +124,33 @@ mod tests {
         assert!(knn(&pts, 11).is_err());
         assert!(knn(&pts, 0).is_err());
     }
+
+    #[test]
+    fn knn_rows_are_the_nearest_with_ties() {
+        // A scrambled grid with every tenth point doubled: ties at distance 0 and at the k-th.
+        let mut pts: Vec<[f32; 3]> = (0..300)
+            .map(|i| {
+                let j = (i * 37) % 300;
+                [
+                    (j % 7) as f32 * 0.01,
+                    (j / 7 % 6) as f32 * 0.01,
+                    (j / 42) as f32 * 0.01,
+                ]
+            })
+            .collect();
+        for i in (0..300).step_by(10) {
+            pts.push(pts[i]);
+        }
+        let k = 12;
+        let graph = knn(&pts, k).unwrap();
+        let d2 = |a: &[f32; 3], b: &[f32; 3]| (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f32>();
+        for (i, row) in graph.chunks(k).enumerate() {
+            assert_eq!(row[0] as usize, i);
+            let mut got: Vec<f32> = row.iter().map(|&j| d2(&pts[i], &pts[j as usize])).collect();
+            let mut all: Vec<f32> = pts.iter().map(|q| d2(&pts[i], q)).collect();
+            got.sort_by(f32::total_cmp);
+            all.sort_by(f32::total_cmp);
+            assert_eq!(got, all[..k], "row {i}");
+        }
+    }
 }
