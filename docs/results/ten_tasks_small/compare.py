@@ -84,7 +84,7 @@ def seeds_table() -> None:
     print("| task | seed | 128 / 4 / 256 | 96 / 2 / 192 | difference | won | lost | p |")
     print("|---|---|---|---|---|---|---|---|")
     for task in ("put_knife_on_chopping_board", "take_money_out_safe"):
-        diffs, total_won, total_lost, seeds = [], 0, 0, []
+        diffs, total_won, total_lost = [], 0, 0
         for seed in (0, 1000, 2000):
             small_path, base_path = seed_paths(seed, task)
             if not (small_path.exists() and base_path.exists()):
@@ -95,13 +95,12 @@ def seeds_table() -> None:
             won, lost = won_lost(small, base)
             diffs.append(n_small - n_base)
             total_won, total_lost = total_won + won, total_lost + lost
-            seeds.append(seed)
             counts = f"{n_base} | {n_small} | {n_small - n_base:+d} | {won} | {lost}"
             print(f"| {task} | {seed} | {counts} | {shown(exact_p(won, lost))} |")
         if len(diffs) > 1:
             spread = f"{statistics.mean(diffs):+.1f} (sd {statistics.stdev(diffs):.1f})"
             pooled = f"{total_won} | {total_lost} | {shown(exact_p(total_won, total_lost))}"
-            print(f"| {task} | {len(seeds)} seeds | | | {spread} | {pooled} |")
+            print(f"| {task} | {len(diffs)} seeds | | | {spread} | {pooled} |")
 
 
 if __name__ == "__main__":
