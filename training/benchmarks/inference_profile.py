@@ -7,9 +7,11 @@ the weights are untrained, which costs the same as trained; the widths default t
 Prints the median latency of ``ModelPredictor`` (extraction of the clouds excluded, their preparation
 included) and of the model alone (the clouds' kNN graphs and the forward pass), each with the model
 traced (the default) and eager, the two alternated, the page faults per prediction, and torch's
-operator table over ten traced predictions. ``--malloc default`` leaves glibc's thresholds as
-they are instead of ``taxpolicy.runtime.retain_freed_memory`` (what the predicting ``taxpolicy``
-commands set).
+operator table over ten traced predictions. Read that table's shares as torch's attribution: it
+puts 390-650 us on the encoder's 256 x 128 ``index_select`` inside the model, a call that takes
+45 us alone, and keeping its output in cache changed nothing (docs/performance.md).
+``--malloc default`` leaves glibc's thresholds as they are instead of
+``taxpolicy.runtime.retain_freed_memory`` (what the predicting ``taxpolicy`` commands set).
 """
 
 from __future__ import annotations
