@@ -83,7 +83,7 @@ def seeds_table() -> None:
     the discordant scenes pooled, and the mean and spread of the per-seed differences."""
     print("| task | seed | 128 / 4 / 256 | 96 / 2 / 192 | difference | won | lost | p |")
     print("|---|---|---|---|---|---|---|---|")
-    for task in ("put_knife_on_chopping_board", "take_money_out_safe"):
+    for task in ("put_knife_on_chopping_board", "put_money_in_safe", "take_money_out_safe"):
         diffs, total_won, total_lost = [], 0, 0
         for seed in (0, 1000, 2000):
             small_path, base_path = seed_paths(seed, task)
