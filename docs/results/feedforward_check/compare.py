@@ -4,27 +4,13 @@ Usage: python docs/results/feedforward_check/compare.py (from the repository roo
 markdown tables of README.md.
 """
 
-import json
+import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
-
-
-def records(path: Path) -> dict[int, dict]:
-    return {r["seed"]: r for r in json.loads(path.read_text())["records"]}
-
-
-def row(label: str, task: str, new: dict[int, dict], old: dict[int, dict]) -> str:
-    seeds = sorted(new)
-    before = sum(old[s]["success"] for s in seeds)
-    now = sum(new[s]["success"] for s in seeds)
-    won = sum(new[s]["success"] and not old[s]["success"] for s in seeds)
-    lost = sum(old[s]["success"] and not new[s]["success"] for s in seeds)
-    same = sum(
-        new[s]["success"] == old[s]["success"] and new[s]["attempts"] == old[s]["attempts"] for s in seeds
-    )
-    return f"| {label} | {task} | {len(seeds)} | {before} | {now} | {won} | {lost} | {same} |"
+sys.path.insert(0, str(RESULTS))
+from paired import records, row, won_lost  # noqa: E402
 
 
 def main() -> None:
@@ -42,8 +28,7 @@ def main() -> None:
     print("|---|---|---|---|")
     on, off = records(knife / "feedforward.json"), records(knife / "no_feedforward.json")
     print(f"| feed-forward off | {sum(r['success'] for r in off.values())} | | |")
-    won = sum(on[s]["success"] and not off[s]["success"] for s in on)
-    lost = sum(off[s]["success"] and not on[s]["success"] for s in on)
+    won, lost = won_lost(on, off)
     print(f"| feed-forward on | {sum(r['success'] for r in on.values())} | {won} | {lost} |")
 
 

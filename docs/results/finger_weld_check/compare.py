@@ -6,18 +6,13 @@ never welded and every object awake: the oracle and gripper-only records of
 ``../feedforward_check/`` and put_knife's of ``../performance/predictor_2026-12-20/``.
 """
 
-import importlib.util
+import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
-
-# The same records reader and table row as the feed-forward check's.
-_FF = RESULTS / "feedforward_check" / "compare.py"
-_spec = importlib.util.spec_from_file_location("feedforward_compare", _FF)
-_ff = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_ff)
-records, row = _ff.records, _ff.row
+sys.path.insert(0, str(RESULTS))
+from paired import records, row  # noqa: E402
 
 
 def main() -> None:

@@ -7,39 +7,18 @@ demos and scenes (``base_same_code/``), and the two widths over three seeds (see
 folders, seeds 1000 and 2000 from ``seeds/``).
 """
 
-import importlib.util
-import math
 import statistics
+import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
-
-# The same records reader and table row as the feed-forward check's.
-_FF = RESULTS / "feedforward_check" / "compare.py"
-_spec = importlib.util.spec_from_file_location("feedforward_compare", _FF)
-_ff = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_ff)
-records, row = _ff.records, _ff.row
-
-
-def won_lost(new: dict[int, dict], old: dict[int, dict]) -> tuple[int, int]:
-    won = sum(new[s]["success"] and not old[s]["success"] for s in new)
-    return won, sum(old[s]["success"] and not new[s]["success"] for s in new)
-
-
-def exact_p(won: int, lost: int) -> float:
-    """Two-sided exact p of the scenes won against those lost (the binomial test on the discordant)."""
-    n, k = won + lost, min(won, lost)
-    return min(1.0, 2 * sum(math.comb(n, i) for i in range(k + 1)) / 2**n) if n else 1.0
+sys.path.insert(0, str(RESULTS))
+from paired import exact_p, mcnemar, records, row, won_lost  # noqa: E402
 
 
 def shown(p: float) -> str:
     return f"{p:.3f}" if p >= 0.001 else f"{p:.1e}"
-
-
-def mcnemar(new: dict[int, dict], old: dict[int, dict]) -> float:
-    return exact_p(*won_lost(new, old))
 
 
 def compared(label: str, task: str, new_path: Path, old_path: Path) -> str:
@@ -87,8 +66,6 @@ def seeds_table() -> None:
         diffs, total_won, total_lost = [], 0, 0
         for seed in (0, 1000, 2000):
             small_path, base_path = seed_paths(seed, task)
-            if not (small_path.exists() and base_path.exists()):
-                continue
             small, base = records(small_path), records(base_path)
             n_small = sum(r["success"] for r in small.values())
             n_base = sum(r["success"] for r in base.values())
