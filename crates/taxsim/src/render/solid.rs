@@ -171,8 +171,14 @@ fn cuboid(o: &V3, d: &V3, h: &V3) -> Option<(f32, V3)> {
     if near > far || far < 0.0 {
         return None;
     }
-    let mut n = V3::zeros();
-    n[face] = -d[face].signum();
+    // Built from selects: writing `n[face]` through memory and reading `n` back stalls store
+    // forwarding, which cost a fifth of the renderer's time.
+    let s = -d[face].signum();
+    let n = V3::new(
+        if face == 0 { s } else { 0.0 },
+        if face == 1 { s } else { 0.0 },
+        if face == 2 { s } else { 0.0 },
+    );
     Some((near.max(0.0), n))
 }
 
