@@ -3,6 +3,10 @@
 //! gives the tracking error it keeps), rendering of the five cameras, and seconds per expert
 //! demonstration.
 
+// The allocator of pytax and the taxsim CLI, so that these figures are theirs.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
