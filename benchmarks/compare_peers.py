@@ -24,7 +24,9 @@ Run it with the project's venv (it imports pytax and numpy). The peer scripts in
 * ``demos``: 100 pick_and_lift expert demos with keyframe rendering (``pytax.generate_demos``),
   with one worker and with two; ours only.
 
-A machine shared with other work slows both sides; every result records the load average.
+A machine shared with other work slows both sides; every result records the load average and
+the CPU's model. A section whose command fails is recorded with the command's error, the other
+sections still run, and the exit status is 1.
 ``--beside-evals N`` adds that load on purpose: N ``taxpolicy eval --oracle`` runs (stack_wine)
 work in the background for the whole run, the load the issue-17 Procrustes goal is stated under
 (``--only procrustes --beside-evals 2``).
@@ -70,11 +72,30 @@ def _median_time(fn: Callable[[], object], repeats: int) -> float:
     return statistics.median(repeat_times(fn, repeats))
 
 
+class SectionError(RuntimeError):
+    """A command of a section failed; the message ends with the tail of what it printed."""
+
+
+def _run(cmd: list[str], **kwargs: Any) -> str:
+    done = subprocess.run(cmd, capture_output=True, text=True, **kwargs)
+    if done.returncode != 0:
+        tail = "\n".join((done.stdout + done.stderr).strip().splitlines()[-8:])
+        raise SectionError(f"{' '.join(map(str, cmd))} exited with {done.returncode}:\n{tail}")
+    return done.stdout
+
+
 def _peer(python: str, script: str, *args: str) -> dict[str, Any]:
-    out = subprocess.run(
-        [python, str(PEERS / script), *args], capture_output=True, text=True, check=True, cwd=PEERS
-    ).stdout
+    out = _run([python, str(PEERS / script), *args], cwd=PEERS)
     return json.loads(out[out.index("{") :])
+
+
+def _cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``): this project's machines differ from day to day."""
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    return "unknown"
 
 
 def _criterion(package: str, bench: str, filters: list[str]) -> dict[str, float]:
@@ -83,7 +104,7 @@ def _criterion(package: str, bench: str, filters: list[str]) -> dict[str, float]
         env = dict(os.environ, CRITERION_HOME=home)
         cmd = ["cargo", "bench", "-q", "-p", package, "--bench", bench, "--", *filters]
         cmd += ["--warm-up-time", "1", "--measurement-time", "3", "--noplot"]
-        subprocess.run(cmd, cwd=ROOT, env=env, check=True, capture_output=True)
+        _run(cmd, cwd=ROOT, env=env)
         found = {}
         for meta in Path(home).glob("**/new/benchmark.json"):
             full_id = json.loads(meta.read_text())["full_id"]
@@ -95,7 +116,7 @@ def _criterion(package: str, bench: str, filters: list[str]) -> dict[str, float]
 def _tracking(*args: str) -> list[float]:
     """Max tracking error per joint (mrad) from ``examples/tracking.rs`` with ``args``."""
     cmd = ["cargo", "run", "-q", "--release", "-p", "taxsim", "--example", "tracking", "--", *args]
-    out = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    out = _run(cmd, cwd=ROOT)
     listed = re.search(r"max error per joint \(mrad\): \[([^\]]*)\]", out)
     return [float(x) for x in listed.group(1).split(",")] if listed else []
 
@@ -251,19 +272,28 @@ def main() -> int:
     results: dict[str, Any] = {
         "date": time.strftime("%Y-%m-%d %H:%M"),
         "cpus": os.cpu_count(),
+        "cpu_model": _cpu_model(),
         "beside_evals": args.beside_evals,
     }
+    failed: list[str] = []
     with evaluations_beside(args.beside_evals):
         results["loadavg_at_start"] = os.getloadavg()
         for name in args.only:
             t0 = time.perf_counter()
-            results[name] = run[name]()
+            try:
+                results[name] = run[name]()
+            except SectionError as exc:
+                # The other sections still run and the JSON is still written.
+                results[name] = {"error": str(exc)}
+                failed.append(name)
             results[name]["section_wall_s"] = round(time.perf_counter() - t0, 1)
             print(f"{name}: {json.dumps(results[name])}", flush=True)
         results["loadavg_at_end"] = os.getloadavg()
     if args.out:
         Path(args.out).write_text(json.dumps(results, indent=1))
-    return 0
+    if failed:
+        print(f"failed sections: {', '.join(failed)} (their errors are above)", file=sys.stderr)
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

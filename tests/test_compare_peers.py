@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import json
+import sys
+from pathlib import Path
+
 import compare_peers
 import pytest
 
@@ -17,3 +21,18 @@ def test_a_background_evaluation_that_stopped_is_an_error_with_its_message() -> 
     load = compare_peers.evaluations_beside(1, task="no_such_task", start_s=6.0)
     with pytest.raises(SystemExit, match="unknown task"), load:
         pass
+
+
+def test_a_failing_section_is_recorded_and_the_others_still_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "perf.json"
+    # /bin/false stands in for a peer venv whose import fails: every peer script exits with 1.
+    argv = ["compare_peers.py", "--only", "fps", "procrustes", "--repeats", "1"]
+    monkeypatch.setattr(sys, "argv", [*argv, "--peer-python", "/bin/false", "--out", str(out)])
+    assert compare_peers.main() == 1
+    results = json.loads(out.read_text())
+    assert "open3d_fps.py exited with 1" in results["fps"]["error"]
+    assert results["procrustes"]["ratio_vs_numpy"] > 0
+    assert results["cpu_model"]
+    assert "failed sections: fps" in capsys.readouterr().err
