@@ -37,7 +37,9 @@ def _faults_per_pass(mode: str) -> float:
 
 def test_retained_memory_is_not_faulted_back_in():
     """glibc's defaults hand a forward pass's freed intermediates back to the kernel and fault them
-    in again on the next pass; with the thresholds raised they stay mapped. This child, seven runs
-    on the CI machine class: 588-1036 faults per pass by default, 3.2-12.8 retained. The bounds
-    leave 2x below the fewest default faults (300) and 4x above the most retained ones (50)."""
-    assert _faults_per_pass("retain") < 50 < 300 < _faults_per_pass("default")
+    in again on the next pass; with the thresholds raised they stay mapped. This child, on the CI
+    machine class: 588-1036 faults per pass by default in seven runs on an Intel Xeon, and on an
+    AMD EPYC 995 in most runs but 0.0-0.1 in others (where the heap's layout happens to keep the
+    blocks, even with address randomisation off), so only the retained case is asserted;
+    retained, 0.1-16 in every run. The bound leaves 3x above the most retained faults."""
+    assert _faults_per_pass("retain") < 50
