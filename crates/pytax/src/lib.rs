@@ -4,9 +4,8 @@
 use pyo3::prelude::*;
 
 // mimalloc keeps freed pages for reuse. glibc's malloc gives each render's image buffers back to
-// the kernel and faults them in again, about a third of the five cameras' time on two threads
-// (docs/performance.md, 2026-12-23).
-// Rust's allocations only: numpy and torch keep the C library's.
+// the kernel and faults them in again: a third to a half of the five cameras' time on two threads
+// (docs/performance.md, 2026-12-23). Rust's allocations only; numpy and torch keep the C library's.
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

@@ -1,8 +1,6 @@
 //! `taxsim`: the command line of [`taxsim::cli`].
 
-// mimalloc keeps freed pages for reuse. glibc's malloc gives each render's image buffers back to
-// the kernel and faults them in again, about a third of the five cameras' time on two threads
-// (docs/performance.md, 2026-12-23).
+// The allocator of pytax, for the same reason (crates/pytax/src/lib.rs).
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
