@@ -67,6 +67,8 @@ SECTIONS = ("physics", "render", "fps", "procrustes", "demos")
 sys.path.insert(0, str(ROOT / "benchmarks"))
 from numpy_core_ops import procrustes_batch, repeat_times, surface_cloud  # noqa: E402
 
+from taxpolicy.runtime import cpu_model  # noqa: E402
+
 
 def _median_time(fn: Callable[[], object], repeats: int) -> float:
     return statistics.median(repeat_times(fn, repeats))
@@ -87,15 +89,6 @@ def _run(cmd: list[str], **kwargs: Any) -> str:
 def _peer(python: str, script: str, *args: str) -> dict[str, Any]:
     out = _run([python, str(PEERS / script), *args], cwd=PEERS)
     return json.loads(out[out.index("{") :])
-
-
-def _cpu_model() -> str:
-    """The CPU's model name (``/proc/cpuinfo``): this project's machines differ from day to day."""
-    with contextlib.suppress(OSError):
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    return "unknown"
 
 
 def _criterion(package: str, bench: str, filters: list[str]) -> dict[str, float]:
@@ -272,7 +265,7 @@ def main() -> int:
     results: dict[str, Any] = {
         "date": time.strftime("%Y-%m-%d %H:%M"),
         "cpus": os.cpu_count(),
-        "cpu_model": _cpu_model(),
+        "cpu_model": cpu_model(),
         "beside_evals": args.beside_evals,
     }
     failed: list[str] = []

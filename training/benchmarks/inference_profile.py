@@ -6,10 +6,12 @@ Usage: python training/benchmarks/inference_profile.py [--task pick_and_lift] [-
 the weights are untrained, which costs the same as trained; the widths default to the preset's.
 Prints the median latency of ``ModelPredictor`` (extraction of the clouds excluded, their preparation
 included) and of the model alone (the clouds' kNN graphs and the forward pass), each with the model
-traced (the default) and eager, the two alternated, the page faults per prediction, and torch's
-operator table over ten traced predictions. Read that table's shares as torch's attribution: it
-puts 390-650 us on the encoder's 256 x 128 ``index_select`` inside the model, a call that takes
-45 us alone, and keeping its output in cache changed nothing (docs/performance.md).
+traced (the default) and eager, the two alternated, the page faults per prediction, the CPU, the
+forward pass's matrix-product FLOPs (``torch.utils.flop_counter``) and the rate the traced model
+reaches on them, and torch's operator table over ten traced predictions. Read that table's
+shares as torch's attribution: it puts 390-650 us on the encoder's 256 x 128 ``index_select``
+inside the model, a call that takes 45 us alone, and keeping its output in cache changed nothing
+(docs/performance.md).
 ``--malloc default`` leaves glibc's thresholds as they are instead of
 ``taxpolicy.runtime.retain_freed_memory`` (what the predicting ``taxpolicy`` commands set).
 """
@@ -25,11 +27,12 @@ from typing import Any
 
 import torch
 from torch.profiler import ProfilerActivity, profile
+from torch.utils.flop_counter import FlopCounterMode
 
 from taxpolicy.config import add_model_size_arguments, get_config, with_model_sizes
 from taxpolicy.model import build_model
 from taxpolicy.policy import ModelPredictor, PolicyConfig, TaxPolicy, make_env
-from taxpolicy.runtime import retain_freed_memory
+from taxpolicy.runtime import cpu_model, retain_freed_memory
 
 
 class FirstCall:
@@ -109,12 +112,21 @@ def main() -> None:
     for _ in range(10):
         predictor(*probe.first)
     faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults) / 10
+    # The matrix products of one forward pass (what bounds it: docs/performance.md, 2026-12-23).
+    with FlopCounterMode(display=False) as flops, torch.inference_mode():
+        model(**eager.cloud.with_graphs(inputs))
+    gflop = flops.get_total_flops() / 1e9
     medians = ", ".join(f"{statistics.median(v):.1f} ms {k}" for k, v in times.items())
     print(
         f"{args.task}, {cfg.name} config ({cfg.model.n_points} points, emb {cfg.model.emb_dims}, "
         f"{cfg.model.n_heads} heads, FFN {cfg.model.ff_dims}, rgb={cfg.model.use_rgb}), "
         f"{args.threads} thread(s), malloc {args.malloc}, median over {len(times['traced'])} each: "
         f"{medians}; {faults:.0f} page faults per traced prediction"
+    )
+    traced_s = statistics.median(times["traced model"]) / 1000
+    print(
+        f"{cpu_model()}: {gflop:.3f} GFLOP of matrix products per forward pass, "
+        f"{gflop / traced_s:.0f} GFLOP/s over the traced model's median"
     )
     with profile(activities=[ProfilerActivity.CPU]) as prof:
         for _ in range(10):

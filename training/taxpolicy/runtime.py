@@ -9,12 +9,16 @@ freed together). Each forward pass of the ``cpu`` model with RGB frees 4 MB of i
 the next one asks for again, so it faulted about 1000 pages back in: 1.2-2.3 ms of an 11-13 ms
 forward pass on one thread (``training/benchmarks/inference_profile.py --malloc default``).
 ``retain_freed_memory`` raises both thresholds, so that those pages stay with the process; what it
-costs is up to the trim threshold of freed memory kept per heap.
+costs is up to the trim threshold of freed memory kept per heap. (pytax's own allocations go
+through mimalloc, which keeps its freed pages anyway.)
+
+``cpu_model`` names the CPU, which the benchmarks record beside their figures.
 """
 
 from __future__ import annotations
 
 import ctypes
+import platform
 
 # mallopt parameters (glibc's malloc.h).
 _M_TRIM_THRESHOLD = -1
@@ -40,3 +44,16 @@ def configure_cpu(threads: int) -> None:
 
     torch.set_num_threads(max(1, threads))
     retain_freed_memory()
+
+
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``, else the platform's processor string): the figures
+    of ``docs/performance.md`` differ 1.5-3x between the CI machine class's CPUs."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
