@@ -13,6 +13,10 @@ _CHILD = textwrap.dedent(
     from taxpolicy.runtime import retain_freed_memory
     if sys.argv[1] == "retain":
         assert retain_freed_memory()
+    elif sys.argv[1] == "default":
+        # glibc's own starting thresholds (128 KiB), pinned: left alone, glibc raises them after
+        # the first large free, and whether a heap then keeps the blocks varies from run to run.
+        assert retain_freed_memory(128 << 10, 128 << 10)
     torch.set_num_threads(1)
     torch.manual_seed(0)
     cfg = get_config("cpu").model
@@ -36,10 +40,11 @@ def _faults_per_pass(mode: str) -> float:
 
 
 def test_retained_memory_is_not_faulted_back_in():
-    """glibc's defaults hand a forward pass's freed intermediates back to the kernel and fault them
-    in again on the next pass; with the thresholds raised they stay mapped. This child, on the CI
-    machine class: 588-1036 faults per pass by default in seven runs on an Intel Xeon, and on an
-    AMD EPYC 995 in most runs but 0.0-0.1 in others (where the heap's layout happens to keep the
-    blocks, even with address randomisation off), so only the retained case is asserted;
-    retained, 0.1-16 in every run. The bound leaves 3x above the most retained faults."""
-    assert _faults_per_pass("retain") < 50
+    """glibc's thresholds hand a forward pass's freed intermediates back to the kernel and fault them
+    in again on the next pass; with the thresholds raised they stay mapped. Left at glibc's
+    adaptive defaults this child faulted 588-1036 times per pass on an Intel Xeon, but on an AMD
+    EPYC 995 in most runs and 0.0-0.1 in others, so the default case pins glibc's starting 128 KiB
+    thresholds: 5962-6094 faults per pass in six runs under pytest on the AMD, retained 3.1-16 in
+    every run. The bounds leave 20x below the fewest pinned faults (300) and 3x above the most
+    retained ones (50)."""
+    assert _faults_per_pass("retain") < 50 < 300 < _faults_per_pass("default")
