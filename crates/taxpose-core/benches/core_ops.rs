@@ -8,8 +8,8 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::hint::black_box;
 use taxpose_core::{
-    farthest_point_sample, knn, procrustes, procrustes_batch_flat, remove_outliers,
-    voxel_downsample,
+    downsample, farthest_point_sample, knn, procrustes, procrustes_batch_flat, remove_outliers,
+    voxel_downsample, DownsampleParams,
 };
 
 /// A tabletop-like cloud: a plane, three boxes' surfaces and a sphere, 1 mm noise (the same
@@ -170,9 +170,14 @@ fn bench_filters(c: &mut Criterion) {
     g.finish();
 }
 
-/// The DGCNN graph the predictor builds for each cloud of a prediction: 256 points, k = 12 (the
-/// `cpu` preset).
-fn bench_knn(c: &mut Criterion) {
+/// What each prediction's clouds go through: the two-stage down-sampling of one label's points to
+/// its share (5,800 points to 128: FPS to 256, radius outlier removal, FPS to 128), and the DGCNN
+/// graph of a 256-point cloud (k = 12, the `cpu` preset).
+fn bench_prediction_clouds(c: &mut Criterion) {
+    let object = surface_cloud(5_800, 4);
+    c.bench_function("downsample_5800_to_128", |b| {
+        b.iter(|| downsample(black_box(&object), &DownsampleParams::new(128, 0)).unwrap())
+    });
     let pts = surface_cloud(256, 3);
     c.bench_function("knn_256_k12", |b| {
         b.iter(|| knn(black_box(&pts), 12).unwrap())
@@ -184,6 +189,6 @@ criterion_group!(
     bench_procrustes,
     bench_fps,
     bench_filters,
-    bench_knn
+    bench_prediction_clouds
 );
 criterion_main!(benches);

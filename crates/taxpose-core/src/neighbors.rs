@@ -1,5 +1,11 @@
-//! Neighbourhood queries over a k-d tree (kiddo): radius outlier removal and the static kNN
-//! graph of the DGCNN encoder.
+//! Neighbourhood queries over a k-d tree (kiddo), queried in parallel: radius outlier removal
+//! and the static kNN graph of the DGCNN encoder.
+//!
+//! The outlier removal scans clouds of at most [`SCAN_MAX_POINTS`] points pair by pair on the
+//! calling thread instead, each point's scan stopping at its first neighbours. The down-sampling
+//! runs it on 2 x a label's share of a prediction's points, where building and walking a tree
+//! costs more than the scan: the `downsample_5800_to_128` bench took 628-668 us on one thread
+//! with the tree and 357-477 us with the scan. Both keep the same points, tested below.
 
 use std::num::NonZeroUsize;
 
@@ -7,6 +13,13 @@ use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
 
 use crate::error::{ensure_finite3, CoreError, Result};
+
+/// The largest cloud whose outliers are found by a scan instead of a k-d tree (see the module
+/// doc): a 256-point cloud's down-sampling scans at most 512 points. The scan's worst case is a
+/// cloud of isolated points, where every scan runs to the end: 512 points on a 10 cm grid with
+/// a 1 cm radius take 345 us against the tree's 119 (one thread). An object's surface points,
+/// which the down-sampling sees, nearly all have a neighbour within its 10 cm.
+pub const SCAN_MAX_POINTS: usize = 512;
 
 fn build_tree(points: &[[f32; 3]]) -> Result<ImmutableKdTree<f32, 3>> {
     ImmutableKdTree::new_from_slice(points).map_err(|e| CoreError::Index(format!("{e:?}")))
@@ -30,10 +43,48 @@ pub fn remove_outliers(
     if min_neighbors == 0 || points.is_empty() {
         return Ok((0..points.len()).collect());
     }
+    let keep = if points.len() <= SCAN_MAX_POINTS {
+        outliers_scan(points, radius * radius, min_neighbors)
+    } else {
+        outliers_tree(points, radius * radius, min_neighbors)?
+    };
+    Ok(keep
+        .iter()
+        .enumerate()
+        .filter_map(|(i, &k)| k.then_some(i))
+        .collect())
+}
+
+/// Squared distance, summed in the order of kiddo's scalar `SquaredEuclidean`.
+#[inline]
+fn dist2(a: &[f32; 3], b: &[f32; 3]) -> f32 {
+    let (dx, dy, dz) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    dx * dx + dy * dy + dz * dz
+}
+
+fn outliers_scan(points: &[[f32; 3]], r2: f32, min_neighbors: usize) -> Vec<bool> {
+    points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let mut found = 0;
+            for (j, q) in points.iter().enumerate() {
+                if j != i && dist2(p, q) <= r2 {
+                    found += 1;
+                    if found == min_neighbors {
+                        return true;
+                    }
+                }
+            }
+            false
+        })
+        .collect()
+}
+
+fn outliers_tree(points: &[[f32; 3]], r2: f32, min_neighbors: usize) -> Result<Vec<bool>> {
     let tree = build_tree(points)?;
     let want = NonZeroUsize::new(min_neighbors + 1).expect("min_neighbors + 1 > 0");
-    let r2 = radius * radius;
-    let keep: Vec<bool> = points
+    Ok(points
         .par_iter()
         .map(|p| {
             tree.query(p)
@@ -43,11 +94,6 @@ pub fn remove_outliers(
                 .len()
                 > min_neighbors
         })
-        .collect();
-    Ok(keep
-        .iter()
-        .enumerate()
-        .filter_map(|(i, &k)| k.then_some(i))
         .collect())
 }
 
@@ -123,6 +169,41 @@ mod tests {
         assert_eq!(mid, vec![4, 5, 6]);
         assert!(knn(&pts, 11).is_err());
         assert!(knn(&pts, 0).is_err());
+    }
+
+    /// A clustered cloud (points within a few cm, as a label's share is) with every seventh
+    /// point doubled, so that distances tie at zero.
+    fn clustered(n: usize, seed: u64) -> Vec<[f32; 3]> {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut pts: Vec<[f32; 3]> = (0..n)
+            .map(|_| {
+                let c = (rng.random_range(0..3) as f32) * 0.3;
+                [
+                    c + rng.random_range(-0.05..0.05),
+                    rng.random_range(-0.05..0.05),
+                    rng.random_range(0.0..0.02),
+                ]
+            })
+            .collect();
+        for i in (0..n).step_by(7) {
+            pts[(i + 3) % n] = pts[i];
+        }
+        pts
+    }
+
+    #[test]
+    fn the_scan_keeps_what_the_tree_keeps() {
+        for (n, seed) in [(2, 0), (13, 1), (256, 2), (SCAN_MAX_POINTS, 3)] {
+            let pts = clustered(n, seed);
+            for (r, min) in [(0.0, 1), (0.01, 1), (0.02, 3), (0.1, 1), (0.5, 40)] {
+                assert_eq!(
+                    outliers_scan(&pts, r * r, min),
+                    outliers_tree(&pts, r * r, min).unwrap(),
+                    "n {n}, radius {r}, min {min}"
+                );
+            }
+        }
     }
 
     #[test]
