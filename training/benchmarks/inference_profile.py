@@ -8,10 +8,10 @@ Prints the median latency of ``ModelPredictor`` (extraction of the clouds exclud
 included) and of the model alone (the clouds' kNN graphs and the forward pass), each with the model
 traced (the default) and eager, the two alternated, the page faults per prediction, the CPU, the
 forward pass's matrix-product FLOPs (``torch.utils.flop_counter``) and the rate the traced model
-reaches on them, and torch's operator table over ten traced predictions. Read that table's
-shares as torch's attribution: it puts 390-650 us on the encoder's 256 x 128 ``index_select``
-inside the model, a call that takes 45 us alone, and keeping its output in cache changed nothing
-(docs/performance.md).
+reaches on them, the time these widths cannot go below on this CPU (``lower_bound``), and torch's
+operator table over ten traced predictions. Read that table's shares as torch's attribution: it
+puts 390-650 us on the encoder's 256 x 128 ``index_select`` inside the model, a call that takes
+45 us alone, and keeping its output in cache changed nothing (docs/performance.md).
 ``--malloc default`` leaves glibc's thresholds as they are instead of
 ``taxpolicy.runtime.retain_freed_memory`` (what the predicting ``taxpolicy`` commands set).
 """
@@ -61,6 +61,57 @@ def alternated(calls: dict[str, Callable[[], Any]], repeats: int) -> dict[str, l
                 call()
                 times[name].append(1000 * (time.perf_counter() - t))
     return times
+
+
+def median_s(call: Callable[[], Any], repeats: int = 200) -> float:
+    for _ in range(10):
+        call()
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        call()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def matmul_gflop(model: torch.nn.Module, inputs: dict) -> float:
+    """The matrix-product GFLOP of one forward pass on ``inputs``."""
+    with FlopCounterMode(display=False) as flops, torch.inference_mode():
+        model(**inputs)
+    return flops.get_total_flops() / 1e9
+
+
+def lower_bound(cfg: Any, predictor: ModelPredictor, inputs: dict, gflop: float) -> str:
+    """What these widths cannot go below on this core: the forward pass's matrix products at the
+    rate of one Linear of the model's usual shape, the attentions' softmax exponentials at
+    ``torch.exp``'s rate, and what a 16-point prediction's model spends besides its own products
+    and exponentials (mostly the per-operator cost, which does not shrink with the points)."""
+    m = cfg.model
+    n, d = m.n_points, m.emb_dims
+    a, w, b = torch.randn(n, d), torch.randn(d, d), torch.randn(d)
+    rate = 2 * n * d * d / median_s(lambda: torch.addmm(b, a, w)) / 1e9
+    scores = torch.randn(m.n_heads, n, n)
+    exp_ns = median_s(lambda: torch.exp(scores)) / scores.numel() * 1e9
+
+    def arithmetic_ms(points: int, gflop: float) -> float:
+        # Each of the two cross transformers has per block an encoder self-attention, a decoder
+        # self-attention and a cross-attention, each over points x points scores per head.
+        exps = 2 * 3 * m.n_blocks * m.n_heads * points * points
+        return gflop / rate * 1e3 + exps * exp_ns / 1e6
+
+    few = {k: t[:, :16] if t.dim() == 3 else t for k, t in inputs.items() if not k.endswith("_graph")}
+    few = predictor.cloud.with_graphs(few)
+    model = predictor.cloud.model
+    rest_ms = 1e3 * median_s(lambda: predictor.cloud.world_pose(few), 100)
+    rest_ms -= arithmetic_ms(16, matmul_gflop(model, few))
+    exps_ms = arithmetic_ms(n, 0.0)
+    products_ms = arithmetic_ms(n, gflop) - exps_ms
+    return (
+        f"bound at these widths: the products {products_ms:.1f} ms at {rate:.0f} GFLOP/s (one "
+        f"{n} x {d} x {d} Linear), the softmax exponentials {exps_ms:.1f} ms at {exp_ns:.2f} ns, "
+        f"the rest of a 16-point prediction's model {rest_ms:.1f} ms: "
+        f"{products_ms + exps_ms + rest_ms:.1f} ms"
+    )
 
 
 def main() -> None:
@@ -113,9 +164,7 @@ def main() -> None:
         predictor(*probe.first)
     faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults) / 10
     # The matrix products of one forward pass (what bounds it: docs/performance.md, 2026-12-23).
-    with FlopCounterMode(display=False) as flops, torch.inference_mode():
-        model(**eager.cloud.with_graphs(inputs))
-    gflop = flops.get_total_flops() / 1e9
+    gflop = matmul_gflop(model, inputs)
     medians = ", ".join(f"{statistics.median(v):.1f} ms {k}" for k, v in times.items())
     print(
         f"{args.task}, {cfg.name} config ({cfg.model.n_points} points, emb {cfg.model.emb_dims}, "
@@ -128,6 +177,8 @@ def main() -> None:
         f"{cpu_model()}: {gflop:.3f} GFLOP of matrix products per forward pass, "
         f"{gflop / traced_s:.0f} GFLOP/s over the traced model's median"
     )
+    if cfg.model.arch == "taxpose":
+        print(lower_bound(cfg, predictor, inputs, gflop))
     with profile(activities=[ProfilerActivity.CPU]) as prof:
         for _ in range(10):
             predictor(*probe.first)
