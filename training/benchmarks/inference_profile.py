@@ -64,14 +64,7 @@ def alternated(calls: dict[str, Callable[[], Any]], repeats: int) -> dict[str, l
 
 
 def median_s(call: Callable[[], Any], repeats: int = 200) -> float:
-    for _ in range(10):
-        call()
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        call()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
+    return statistics.median(alternated({"call": call}, repeats)["call"]) / 1000
 
 
 def matmul_gflop(model: torch.nn.Module, inputs: dict) -> float:
