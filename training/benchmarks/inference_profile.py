@@ -29,7 +29,7 @@ import torch
 from torch.profiler import ProfilerActivity, profile
 from torch.utils.flop_counter import FlopCounterMode
 
-from taxpolicy.config import add_model_size_arguments, get_config, with_model_sizes
+from taxpolicy.config import Config, add_model_size_arguments, get_config, with_model_sizes
 from taxpolicy.model import build_model
 from taxpolicy.policy import ModelPredictor, PolicyConfig, TaxPolicy, make_env
 from taxpolicy.runtime import cpu_model, retain_freed_memory
@@ -74,7 +74,7 @@ def matmul_gflop(model: torch.nn.Module, inputs: dict) -> float:
     return flops.get_total_flops() / 1e9
 
 
-def lower_bound(cfg: Any, predictor: ModelPredictor, inputs: dict, gflop: float) -> str:
+def lower_bound(cfg: Config, predictor: ModelPredictor, inputs: dict, gflop: float) -> str:
     """What these widths cannot go below on this core: the forward pass's matrix products at the
     rate of one Linear of the model's usual shape, the attentions' softmax exponentials at
     ``torch.exp``'s rate, and what a 16-point prediction's model spends besides its own products
@@ -86,24 +86,21 @@ def lower_bound(cfg: Any, predictor: ModelPredictor, inputs: dict, gflop: float)
     scores = torch.randn(m.n_heads, n, n)
     exp_ns = median_s(lambda: torch.exp(scores)) / scores.numel() * 1e9
 
-    def arithmetic_ms(points: int, gflop: float) -> float:
+    def exps_ms(points: int) -> float:
         # Each of the two cross transformers has per block an encoder self-attention, a decoder
         # self-attention and a cross-attention, each over points x points scores per head.
-        exps = 2 * 3 * m.n_blocks * m.n_heads * points * points
-        return gflop / rate * 1e3 + exps * exp_ns / 1e6
+        return 2 * 3 * m.n_blocks * m.n_heads * points * points * exp_ns / 1e6
 
     few = {k: t[:, :16] if t.dim() == 3 else t for k, t in inputs.items() if not k.endswith("_graph")}
     few = predictor.cloud.with_graphs(few)
-    model = predictor.cloud.model
     rest_ms = 1e3 * median_s(lambda: predictor.cloud.world_pose(few), 100)
-    rest_ms -= arithmetic_ms(16, matmul_gflop(model, few))
-    exps_ms = arithmetic_ms(n, 0.0)
-    products_ms = arithmetic_ms(n, gflop) - exps_ms
+    rest_ms -= matmul_gflop(predictor.cloud.model, few) / rate * 1e3 + exps_ms(16)
+    products_ms = gflop / rate * 1e3
     return (
         f"bound at these widths: the products {products_ms:.1f} ms at {rate:.0f} GFLOP/s (one "
-        f"{n} x {d} x {d} Linear), the softmax exponentials {exps_ms:.1f} ms at {exp_ns:.2f} ns, "
+        f"{n} x {d} x {d} Linear), the softmax exponentials {exps_ms(n):.1f} ms at {exp_ns:.2f} ns, "
         f"the rest of a 16-point prediction's model {rest_ms:.1f} ms: "
-        f"{products_ms + exps_ms + rest_ms:.1f} ms"
+        f"{products_ms + exps_ms(n) + rest_ms:.1f} ms"
     )
 
 
