@@ -224,11 +224,13 @@ mod tests {
         }
         let k = 12;
         let graph = knn(&pts, k).unwrap();
-        let d2 = |a: &[f32; 3], b: &[f32; 3]| (0..3).map(|c| (a[c] - b[c]).powi(2)).sum::<f32>();
         for (i, row) in graph.chunks(k).enumerate() {
             assert_eq!(row[0] as usize, i);
-            let mut got: Vec<f32> = row.iter().map(|&j| d2(&pts[i], &pts[j as usize])).collect();
-            let mut all: Vec<f32> = pts.iter().map(|q| d2(&pts[i], q)).collect();
+            let mut got: Vec<f32> = row
+                .iter()
+                .map(|&j| dist2(&pts[i], &pts[j as usize]))
+                .collect();
+            let mut all: Vec<f32> = pts.iter().map(|q| dist2(&pts[i], q)).collect();
             got.sort_by(f32::total_cmp);
             all.sort_by(f32::total_cmp);
             assert_eq!(got, all[..k], "row {i}");
