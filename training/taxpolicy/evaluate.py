@@ -182,6 +182,12 @@ def make_predictor(checkpoint: str | Path | None, oracle_phases: Sequence[int] =
 
 
 def _worker_init(checkpoint: str | None, oracle_phases: tuple[int, ...] = ()) -> None:
+    # The workers share the cores, so each gets one thread of pytax's rayon pool (the cameras, the
+    # kNN graphs) as it gets one torch thread, unless RAYON_NUM_THREADS says otherwise. With rayon's
+    # default of one thread per core, two workers on two cores ran about 5% fewer episodes per
+    # minute, within the machine's spread, with the same records (docs/performance.md, 2026-12-23
+    # night). The pool starts at the first parallel pytax call, which comes after this.
+    os.environ.setdefault("RAYON_NUM_THREADS", "1")
     configure_cpu(1)
     _WORKER.clear()
     _WORKER.update(predictor=make_predictor(checkpoint, oracle_phases), envs={})
@@ -247,9 +253,9 @@ def evaluate_checkpoint(
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Evaluate a checkpoint (None: the oracle of ``make_predictor``; ``oracle_phases``: the oracle on
     those phases only); returns (results dict, timing dict). ``jobs`` > 1 spreads the seeds over
-    worker processes (one torch thread each); the results do not depend on ``jobs``. The timing dict
-    also holds ``rss_mb``: every ``RSS_EVERY`` episodes, the resident set of the evaluating
-    process(es), to show memory stays flat over long runs."""
+    worker processes (one torch and one rayon thread each); the results do not depend on ``jobs``.
+    The timing dict also holds ``rss_mb``: every ``RSS_EVERY`` episodes, the resident set of the
+    evaluating process(es), to show memory stays flat over long runs."""
     config = config or (load_policy_config(checkpoint) if checkpoint is not None else PolicyConfig())
     seeds = eval_seeds(episodes, seed)
     aux = auxiliary_from_demos(demos)

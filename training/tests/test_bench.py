@@ -1,6 +1,10 @@
 """Evaluation determinism, bench resume and a tiny quickstart (tiny sizes: 32 px, 2-3 episodes)."""
 
 import json
+import os
+import subprocess
+import sys
+import textwrap
 
 import pytest
 from _taxpose_tiny import tiny_config
@@ -111,6 +115,40 @@ def test_oracle_eval_with_jobs_matches_one_process_and_logs_memory(tmp_path):
     timing = json.loads((tmp_path / "two.timing.json").read_text())
     (last,) = timing["rss_mb"]
     assert last["episodes"] == 3 and last["main_mb"] > 0 and last["workers_mb"] > 0
+
+
+# A fresh process, as an evaluation worker is: the threads that pytax's first parallel call starts,
+# after the worker's initializer or without it.
+_POOL_THREADS = textwrap.dedent(
+    """
+    import os, sys
+    import numpy as np
+    import pytax
+    from taxpolicy.evaluate import _worker_init
+    if sys.argv[1] == "worker":
+        _worker_init(None)
+    before = len(os.listdir("/proc/self/task"))
+    pytax.knn(np.random.default_rng(0).random((64, 3), dtype=np.float32), 4)
+    print(len(os.listdir("/proc/self/task")) - before)
+    """
+)
+
+
+def _pool_threads(mode: str) -> int:
+    env = {k: v for k, v in os.environ.items() if k != "RAYON_NUM_THREADS"}
+    out = subprocess.run(
+        [sys.executable, "-c", _POOL_THREADS, mode], capture_output=True, text=True, check=True, env=env
+    )
+    return int(out.stdout.strip())
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="counts threads in /proc")
+def test_an_evaluation_worker_runs_one_rayon_thread():
+    """Workers share the cores: each starts one rayon thread, where a plain process starts one per
+    core (the second check shows the count can tell them apart on a machine of several cores)."""
+    assert _pool_threads("worker") == 1
+    if (os.cpu_count() or 1) > 1:
+        assert _pool_threads("plain") > 1
 
 
 def test_demos_without_the_wrist_camera_are_the_expert_demos_with_four_cameras(tmp_path):
