@@ -26,7 +26,8 @@ Run it with the project's venv (it imports pytax and numpy). The peer scripts in
 
 A machine shared with other work slows both sides; every result records the load average and
 the CPU's model. A section whose command fails is recorded with the command's error, the other
-sections still run, and the exit status is 1.
+sections still run, and the exit status is 1; a peer that fails takes only its own figures and
+ratios with it (``<peer>_error`` in the section), ours stay.
 ``--beside-evals N`` adds that load on purpose: N ``taxpolicy eval --oracle`` runs (stack_wine)
 work in the background for the whole run, the load the issue-17 Procrustes goal is stated under
 (``--only procrustes --beside-evals 2``).
@@ -88,7 +89,20 @@ def _run(cmd: list[str], **kwargs: Any) -> str:
 
 def _peer(python: str, script: str, *args: str) -> dict[str, Any]:
     out = _run([python, str(PEERS / script), *args], cwd=PEERS)
-    return json.loads(out[out.index("{") :])
+    try:
+        return json.loads(out[out.index("{") :])
+    except ValueError as exc:
+        raise SectionError(f"{script} printed no JSON results ({exc}):\n{out[-500:]}") from exc
+
+
+def _peer_part(section: dict[str, Any], name: str, python: str, script: str) -> dict[str, Any] | None:
+    """The figures of a peer script, or None with its error in ``section[name + "_error"]``: a peer
+    that fails (a missing system library, say) loses its own ratios, not our figures beside it."""
+    try:
+        return _peer(python, script)
+    except SectionError as exc:
+        section[f"{name}_error"] = str(exc)
+        return None
 
 
 def _criterion(package: str, bench: str, filters: list[str]) -> dict[str, float]:
@@ -121,31 +135,34 @@ def physics(peer_python: str) -> dict[str, Any]:
     fingers_free_s = ours["physics_step_panda_3_cubes_240hz_fingers_free"]
     awake_s = ours["physics_step_panda_3_cubes_240hz_objects_awake"]
     per_joint, per_joint_plain = _tracking(), _tracking("--no-feedforward")
-    mj = _peer(peer_python, "mujoco_arm.py")["physics"]
-    pb = _peer(peer_python, "pybullet_panda.py")["physics"]
-    mj_rate = mj["steps_per_s_with_position_control_median"]
-    pb_rate = pb["steps_per_s_with_position_control_median"]
-    return {
+    out: dict[str, Any] = {
         "ours_steps_per_s": 1.0 / step_s,
         "ours_tracking_mrad_per_joint": per_joint,
         "ours_no_feedforward_steps_per_s": 1.0 / plain_s,
         "ours_no_feedforward_tracking_mrad_per_joint": per_joint_plain,
-        "ratio_no_feedforward_vs_mujoco": (1.0 / plain_s) / mj_rate,
         "ours_fingers_free_steps_per_s": 1.0 / fingers_free_s,
         "ours_objects_awake_steps_per_s": 1.0 / awake_s,
-        "mujoco_steps_per_s": mj_rate,
-        "pybullet_steps_per_s": pb_rate,
-        "ratio_vs_mujoco": (1.0 / step_s) / mj_rate,
-        "ratio_vs_pybullet": (1.0 / step_s) / pb_rate,
         "note": "steps of 1/240 s (ours, PyBullet) and 2 ms (MuJoCo's scene)",
     }
+    mj = _peer_part(out, "mujoco", peer_python, "mujoco_arm.py")
+    if mj is not None:
+        mj_rate = mj["physics"]["steps_per_s_with_position_control_median"]
+        out["mujoco_steps_per_s"] = mj_rate
+        out["ratio_vs_mujoco"] = (1.0 / step_s) / mj_rate
+        out["ratio_no_feedforward_vs_mujoco"] = (1.0 / plain_s) / mj_rate
+    pb = _peer_part(out, "pybullet", peer_python, "pybullet_panda.py")
+    if pb is not None:
+        pb_rate = pb["physics"]["steps_per_s_with_position_control_median"]
+        out["pybullet_steps_per_s"] = pb_rate
+        out["ratio_vs_pybullet"] = (1.0 / step_s) / pb_rate
+    return out
 
 
 def render(peer_python: str) -> dict[str, Any]:
     ours = _criterion("taxsim", "sim", ["render_5_cameras"])
-    mj = _peer(peer_python, "mujoco_arm.py")["render"].get("egl", {})
-    pb = _peer(peer_python, "pybullet_panda.py")["camera_tiny_renderer"]
     out: dict[str, Any] = {}
+    mj = (_peer_part(out, "mujoco", peer_python, "mujoco_arm.py") or {}).get("render", {}).get("egl", {})
+    pb = (_peer_part(out, "pybullet", peer_python, "pybullet_panda.py") or {}).get("camera_tiny_renderer")
     for size in (128, 256):
         five = ours[f"render_5_cameras_{size}px"] * 1e3
         row = {"ours_5_cameras_ms": five, "ours_per_camera_ms": five / 5}
@@ -153,9 +170,9 @@ def render(peer_python: str) -> dict[str, Any]:
         if mj.get("ok") and key in mj:
             row["mujoco_per_camera_ms"] = mj[key]["rgb+depth+seg"]["ms_per_frame_median"]
             row["ratio_per_camera_vs_mujoco"] = row["mujoco_per_camera_ms"] / row["ours_per_camera_ms"]
-        pb_row = pb[f"{size}x{size} rgb_depth_seg(object)"]
-        row["pybullet_per_camera_ms"] = pb_row["ms_per_image_median"]
-        row["ratio_per_camera_vs_pybullet"] = row["pybullet_per_camera_ms"] / row["ours_per_camera_ms"]
+        if pb is not None:
+            row["pybullet_per_camera_ms"] = pb[f"{size}x{size} rgb_depth_seg(object)"]["ms_per_image_median"]
+            row["ratio_per_camera_vs_pybullet"] = row["pybullet_per_camera_ms"] / row["ours_per_camera_ms"]
         out[str(size)] = row
     return out
 
@@ -165,8 +182,12 @@ def fps(peer_python: str, repeats: int) -> dict[str, Any]:
 
     pts = surface_cloud(100_000, np.random.default_rng(0)).astype(np.float64)
     ours = _median_time(lambda: pytax.farthest_point_sample(pts, 512), repeats) * 1e3
-    o3d = _peer(peer_python, "open3d_fps.py")["surface"]["o3d_fps_512_ms_median"]
-    return {"ours_ms": ours, "open3d_ms": o3d, "ratio_vs_open3d": o3d / ours}
+    out: dict[str, Any] = {"ours_ms": ours}
+    o3d = _peer_part(out, "open3d", peer_python, "open3d_fps.py")
+    if o3d is not None:
+        out["open3d_ms"] = o3d["surface"]["o3d_fps_512_ms_median"]
+        out["ratio_vs_open3d"] = out["open3d_ms"] / ours
+    return out
 
 
 def procrustes(repeats: int) -> dict[str, Any]:
@@ -278,7 +299,9 @@ def main() -> int:
             except SectionError as exc:
                 # The other sections still run and the JSON is still written.
                 results[name] = {"error": str(exc)}
-                failed.append(name)
+            peers_failed = [k.removesuffix("_error") for k in results[name] if k.endswith("_error")]
+            if "error" in results[name] or peers_failed:
+                failed.append(f"{name} ({', '.join(peers_failed)})" if peers_failed else name)
             results[name]["section_wall_s"] = round(time.perf_counter() - t0, 1)
             print(f"{name}: {json.dumps(results[name])}", flush=True)
         results["loadavg_at_end"] = os.getloadavg()
