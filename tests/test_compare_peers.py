@@ -23,7 +23,7 @@ def test_a_background_evaluation_that_stopped_is_an_error_with_its_message() -> 
         pass
 
 
-def test_a_failing_section_is_recorded_and_the_others_still_run(
+def test_a_failing_peer_keeps_our_figure_and_the_other_sections_still_run(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "perf.json"
@@ -32,7 +32,8 @@ def test_a_failing_section_is_recorded_and_the_others_still_run(
     monkeypatch.setattr(sys, "argv", [*argv, "--peer-python", "/bin/false", "--out", str(out)])
     assert compare_peers.main() == 1
     results = json.loads(out.read_text())
-    assert "open3d_fps.py exited with 1" in results["fps"]["error"]
+    assert "open3d_fps.py exited with 1" in results["fps"]["open3d_error"]
+    assert results["fps"]["ours_ms"] > 0 and "ratio_vs_open3d" not in results["fps"]
     assert results["procrustes"]["ratio_vs_numpy"] > 0
     assert results["cpu_model"]
-    assert "failed sections: fps" in capsys.readouterr().err
+    assert "failed sections: fps (open3d)" in capsys.readouterr().err
