@@ -145,9 +145,9 @@ def _pool_threads(mode: str) -> int:
 @pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="counts threads in /proc")
 def test_an_evaluation_worker_runs_one_rayon_thread():
     """Workers share the cores: each starts one rayon thread, where a plain process starts one per
-    core (the second check shows the count can tell them apart on a machine of several cores)."""
+    core it may run on (the second check shows the count tells them apart on a machine of several)."""
     assert _pool_threads("worker") == 1
-    if (os.cpu_count() or 1) > 1:
+    if len(os.sched_getaffinity(0)) > 1:
         assert _pool_threads("plain") > 1
 
 
