@@ -266,7 +266,10 @@ def main() -> int:
     p.add_argument("--repeats", type=int, default=5, help="timed repeats of the in-process figures")
     p.add_argument("--out", help="write the results as JSON here")
     p.add_argument(
-        "--beside-evals", type=int, default=0, metavar="N",
+        "--beside-evals",
+        type=int,
+        default=0,
+        metavar="N",
         help="run N oracle evaluations in the background meanwhile (a loaded machine)",
     )
     args = p.parse_args()
