@@ -27,7 +27,8 @@ Run it with the project's venv (it imports pytax and numpy). The peer scripts in
 A machine shared with other work slows both sides; every result records the load average and
 the CPU's model. A section whose command fails is recorded with the command's error, the other
 sections still run, and the exit status is 1; a peer that fails takes only its own figures and
-ratios with it (``<peer>_error`` in the section), ours stay.
+ratios with it (``<peer>_error`` in the section), ours stay. Each peer script runs once: the
+``render`` section reads the MuJoCo and PyBullet figures of the run the ``physics`` section made.
 ``--beside-evals N`` adds that load on purpose: N ``taxpolicy eval --oracle`` runs (stack_wine)
 work in the background for the whole run, the load the issue-17 Procrustes goal is stated under
 (``--only procrustes --beside-evals 2``).
@@ -87,22 +88,34 @@ def _run(cmd: list[str], **kwargs: Any) -> str:
     return done.stdout
 
 
-def _peer(python: str, script: str, *args: str) -> dict[str, Any]:
-    out = _run([python, str(PEERS / script), *args], cwd=PEERS)
-    try:
-        return json.loads(out[out.index("{") :])
-    except ValueError as exc:
-        raise SectionError(f"{script} printed no JSON results ({exc}):\n{out[-500:]}") from exc
+class Peers:
+    """The peer scripts' figures, each script run once per run of this command: ``mujoco_arm.py``
+    and ``pybullet_panda.py`` measure physics and rendering in one go, and both sections read them."""
 
+    def __init__(self, python: str) -> None:
+        self.python = python
+        self._runs: dict[str, dict[str, Any] | SectionError] = {}
 
-def _peer_part(section: dict[str, Any], name: str, python: str, script: str) -> dict[str, Any] | None:
-    """The figures of a peer script, or None with its error in ``section[name + "_error"]``: a peer
-    that fails (a missing system library, say) loses its own ratios, not our figures beside it."""
-    try:
-        return _peer(python, script)
-    except SectionError as exc:
-        section[f"{name}_error"] = str(exc)
-        return None
+    def figures(self, section: dict[str, Any], name: str, script: str) -> dict[str, Any] | None:
+        """``script``'s figures, or None with its error in ``section[name + "_error"]``: a peer that
+        fails (a missing system library, say) loses its own ratios, not our figures beside it."""
+        if script not in self._runs:
+            try:
+                self._runs[script] = self._measure(script)
+            except SectionError as exc:
+                self._runs[script] = exc
+        got = self._runs[script]
+        if isinstance(got, SectionError):
+            section[f"{name}_error"] = str(got)
+            return None
+        return got
+
+    def _measure(self, script: str) -> dict[str, Any]:
+        out = _run([self.python, str(PEERS / script)], cwd=PEERS)
+        try:
+            return json.loads(out[out.index("{") :])
+        except ValueError as exc:
+            raise SectionError(f"{script} printed no JSON results ({exc}):\n{out[-500:]}") from exc
 
 
 def _criterion(package: str, bench: str, filters: list[str]) -> dict[str, float]:
@@ -128,7 +141,7 @@ def _tracking(*args: str) -> list[float]:
     return [float(x) for x in listed.group(1).split(",")] if listed else []
 
 
-def physics(peer_python: str) -> dict[str, Any]:
+def physics(peers: Peers) -> dict[str, Any]:
     ours = _criterion("taxsim", "sim", ["physics_step_panda_3_cubes_240hz"])
     step_s = ours["physics_step_panda_3_cubes_240hz"]
     plain_s = ours["physics_step_panda_3_cubes_240hz_no_feedforward"]
@@ -144,13 +157,13 @@ def physics(peer_python: str) -> dict[str, Any]:
         "ours_objects_awake_steps_per_s": 1.0 / awake_s,
         "note": "steps of 1/240 s (ours, PyBullet) and 2 ms (MuJoCo's scene)",
     }
-    mj = _peer_part(out, "mujoco", peer_python, "mujoco_arm.py")
+    mj = peers.figures(out, "mujoco", "mujoco_arm.py")
     if mj is not None:
         mj_rate = mj["physics"]["steps_per_s_with_position_control_median"]
         out["mujoco_steps_per_s"] = mj_rate
         out["ratio_vs_mujoco"] = (1.0 / step_s) / mj_rate
         out["ratio_no_feedforward_vs_mujoco"] = (1.0 / plain_s) / mj_rate
-    pb = _peer_part(out, "pybullet", peer_python, "pybullet_panda.py")
+    pb = peers.figures(out, "pybullet", "pybullet_panda.py")
     if pb is not None:
         pb_rate = pb["physics"]["steps_per_s_with_position_control_median"]
         out["pybullet_steps_per_s"] = pb_rate
@@ -158,11 +171,11 @@ def physics(peer_python: str) -> dict[str, Any]:
     return out
 
 
-def render(peer_python: str) -> dict[str, Any]:
+def render(peers: Peers) -> dict[str, Any]:
     ours = _criterion("taxsim", "sim", ["render_5_cameras"])
     out: dict[str, Any] = {}
-    mj = (_peer_part(out, "mujoco", peer_python, "mujoco_arm.py") or {}).get("render", {}).get("egl", {})
-    pb = (_peer_part(out, "pybullet", peer_python, "pybullet_panda.py") or {}).get("camera_tiny_renderer")
+    mj = (peers.figures(out, "mujoco", "mujoco_arm.py") or {}).get("render", {}).get("egl", {})
+    pb = (peers.figures(out, "pybullet", "pybullet_panda.py") or {}).get("camera_tiny_renderer")
     for size in (128, 256):
         five = ours[f"render_5_cameras_{size}px"] * 1e3
         row = {"ours_5_cameras_ms": five, "ours_per_camera_ms": five / 5}
@@ -177,13 +190,13 @@ def render(peer_python: str) -> dict[str, Any]:
     return out
 
 
-def fps(peer_python: str, repeats: int) -> dict[str, Any]:
+def fps(peers: Peers, repeats: int) -> dict[str, Any]:
     import pytax
 
     pts = surface_cloud(100_000, np.random.default_rng(0)).astype(np.float64)
     ours = _median_time(lambda: pytax.farthest_point_sample(pts, 512), repeats) * 1e3
     out: dict[str, Any] = {"ours_ms": ours}
-    o3d = _peer_part(out, "open3d", peer_python, "open3d_fps.py")
+    o3d = peers.figures(out, "open3d", "open3d_fps.py")
     if o3d is not None:
         out["open3d_ms"] = o3d["surface"]["o3d_fps_512_ms_median"]
         out["ratio_vs_open3d"] = out["open3d_ms"] / ours
@@ -279,10 +292,11 @@ def main() -> int:
         return setup(Path(args.peer_python))
     if not Path(args.peer_python).exists():
         raise SystemExit(f"no peer Python at {args.peer_python}: run with --setup first")
+    peers = Peers(args.peer_python)
     run: dict[str, Callable[[], dict[str, Any]]] = {
-        "physics": lambda: physics(args.peer_python),
-        "render": lambda: render(args.peer_python),
-        "fps": lambda: fps(args.peer_python, args.repeats),
+        "physics": lambda: physics(peers),
+        "render": lambda: render(peers),
+        "fps": lambda: fps(peers, args.repeats),
         "procrustes": lambda: procrustes(args.repeats),
         "demos": demos,
     }

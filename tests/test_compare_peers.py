@@ -37,3 +37,22 @@ def test_a_failing_peer_keeps_our_figure_and_the_other_sections_still_run(
     assert results["procrustes"]["ratio_vs_numpy"] > 0
     assert results["cpu_model"]
     assert "failed sections: fps (open3d)" in capsys.readouterr().err
+
+
+def test_each_peer_script_runs_once_for_all_the_sections_that_read_it(tmp_path: Path) -> None:
+    runs = tmp_path / "runs"
+    python = tmp_path / "python"
+    # A stand-in peer Python: counts its runs and prints the figures a script would.
+    python.write_text(f'#!/bin/sh\necho "$1" >> {runs}\necho \'{{"physics": 1, "render": 2}}\'\n')
+    python.chmod(0o755)
+    peers = compare_peers.Peers(str(python))
+    physics_section: dict = {}
+    render_section: dict = {}
+    assert peers.figures(physics_section, "mujoco", "mujoco_arm.py") == {"physics": 1, "render": 2}
+    assert peers.figures(render_section, "mujoco", "mujoco_arm.py") == {"physics": 1, "render": 2}
+    assert runs.read_text().count("mujoco_arm.py") == 1
+    failing = compare_peers.Peers("/bin/false")
+    assert failing.figures(physics_section, "pybullet", "pybullet_panda.py") is None
+    assert failing.figures(render_section, "pybullet", "pybullet_panda.py") is None
+    assert "exited with 1" in physics_section["pybullet_error"]
+    assert render_section["pybullet_error"] == physics_section["pybullet_error"]
